@@ -1,0 +1,196 @@
+"""The world's geometry: `EnvParams` (traced, per episode), wall segments, milestones, closed-form sampling.
+
+Everything the curriculum changes lives in `EnvParams`, a pytree, so it can differ per env inside a vmap
+and change inside a scan without recompiling. The box is fixed: 8×8 m, outer walls at x, y ∈ {0, 8}; an
+inner horizontal wall at `wall_y` with one gap; an exit door in the right outer wall (x = 8).
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+WORLD_SIZE = 8.0  # m, the square workspace
+GOAL_OFFSET = 0.6  # m, the goal lies this far outside the door: (8.6, door_y)
+NUM_SEGMENTS = 7
+
+# Randomisation at strength s (SPEC §6): half-ranges and the room that must stay free.
+WALL_Y_RANGE = 1.0
+GAP_X_RANGE = 2.0
+DOOR_Y_RANGE = 1.0
+GAP_SPARE = 0.5  # the gap keeps this much wall on each side
+DOOR_ABOVE_WALL = 1.0  # the door's lower edge stays this far above the inner wall
+DOOR_TOP_SPARE = 0.5  # and its upper edge this far below the top wall
+START_XY_JITTER = (0.10, 0.40)  # ± (a + b·s) m
+START_THETA_JITTER = (math.radians(5.0), math.radians(25.0))  # ± (a + b·s) rad
+
+
+@struct.dataclass
+class EnvParams:
+    """Per-episode geometry (all scalars, m / rad). Batched along a leading axis inside a vmap."""
+
+    wall_y: jax.Array | float = 4.0
+    gap_x: jax.Array | float = 4.0
+    gap_width: jax.Array | float = 2.0
+    door_y: jax.Array | float = 6.5
+    door_width: jax.Array | float = 1.0
+    d_coll: jax.Array | float = 0.5
+    start_x: jax.Array | float = 2.0
+    start_y: jax.Array | float = 1.7
+    start_theta: jax.Array | float = math.pi / 2
+
+
+def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, hi_open: bool = True) -> None:
+    ok_lo = value > lo if lo_open else value >= lo
+    ok_hi = value < hi if hi_open else value <= hi
+    if not (np.isfinite(value) and ok_lo and ok_hi):
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"EnvParams.{name} must be in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
+
+
+def validate_params(params: EnvParams, max_range: float = 3.0) -> EnvParams:
+    """Raise `ValueError` naming the field if a concrete (unbatched or batched) geometry is invalid."""
+    for leaf in jax.tree_util.tree_leaves(params):
+        if isinstance(leaf, jax.core.Tracer):
+            raise ValueError("validate_params needs concrete values, not traced ones")
+    arrays = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in params.__dict__.items()}
+    n = max(a.shape[0] for a in arrays.values())
+    for i in range(n):
+        p = {k: float(a[i] if a.shape[0] > 1 else a[0]) for k, a in arrays.items()}
+        _check("wall_y", p["wall_y"], 0.0, WORLD_SIZE)
+        _check("gap_width", p["gap_width"], 0.0, WORLD_SIZE)
+        _check("gap_x", p["gap_x"], p["gap_width"] / 2, WORLD_SIZE - p["gap_width"] / 2)
+        _check("door_width", p["door_width"], 0.0, WORLD_SIZE - p["wall_y"])
+        _check("door_y", p["door_y"], p["wall_y"] + p["door_width"] / 2, WORLD_SIZE - p["door_width"] / 2)
+        _check("d_coll", p["d_coll"], 0.0, max_range, lo_open=False)
+        _check("start_x", p["start_x"], 0.0, WORLD_SIZE)
+        _check("start_y", p["start_y"], 0.0, p["wall_y"])
+        _check("start_theta", p["start_theta"], -4 * math.pi, 4 * math.pi)
+    return params
+
+
+def fixed_geometry(
+    wall_y: float = 4.0,
+    gap_x: float = 4.0,
+    gap_width: float = 2.0,
+    door_y: float = 6.5,
+    door_width: float = 1.0,
+    d_coll: float = 0.5,
+) -> EnvParams:
+    """A validated fixed geometry with the SPEC start pose (2.0, 1.7, π/2)."""
+    params = EnvParams(
+        wall_y=float(wall_y),
+        gap_x=float(gap_x),
+        gap_width=float(gap_width),
+        door_y=float(door_y),
+        door_width=float(door_width),
+        d_coll=float(d_coll),
+    )
+    return validate_params(params)
+
+
+def as_arrays(params: EnvParams) -> EnvParams:
+    """Every leaf as a float32 array (so Python-float and array params trace to one program)."""
+    return jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float32), params)
+
+
+def wall_segments(params: EnvParams) -> jax.Array:
+    """The walls as line segments (x0, y0, x1, y1) → [7, 4]: 4 outer walls (the right one split by the door)
+    and the inner wall split by the gap."""
+    p = as_arrays(params)
+    s = jnp.float32(WORLD_SIZE)
+    z = jnp.zeros_like(p.wall_y)
+    door_lo = p.door_y - p.door_width / 2
+    door_hi = p.door_y + p.door_width / 2
+    gap_lo = p.gap_x - p.gap_width / 2
+    gap_hi = p.gap_x + p.gap_width / 2
+    rows = [
+        (z, z, z + s, z),  # bottom
+        (z, z, z, z + s),  # left
+        (z, z + s, z + s, z + s),  # top
+        (z + s, z, z + s, door_lo),  # right wall below the door
+        (z + s, door_hi, z + s, z + s),  # right wall above the door
+        (z, p.wall_y, gap_lo, p.wall_y),  # inner wall left of the gap
+        (gap_hi, p.wall_y, z + s, p.wall_y),  # inner wall right of the gap
+    ]
+    return jnp.stack([jnp.stack(r, axis=-1) for r in rows], axis=-2)  # [..., 7, 4]
+
+
+def gap_centre(params: EnvParams) -> jax.Array:
+    """(gap_x, wall_y) → [2]."""
+    return jnp.stack([jnp.asarray(params.gap_x, jnp.float32), jnp.asarray(params.wall_y, jnp.float32)], -1)
+
+
+def door_centre(params: EnvParams) -> jax.Array:
+    """(8, door_y) → [2]."""
+    door_y = jnp.asarray(params.door_y, jnp.float32)
+    return jnp.stack([jnp.full_like(door_y, WORLD_SIZE), door_y], -1)
+
+
+def goal_position(params: EnvParams) -> jax.Array:
+    """(8.6, door_y) → [2], just outside the door."""
+    door_y = jnp.asarray(params.door_y, jnp.float32)
+    return jnp.stack([jnp.full_like(door_y, WORLD_SIZE + GOAL_OFFSET), door_y], -1)
+
+
+def sample_geometry(key: jax.Array, base: EnvParams, strength: jax.Array | float) -> EnvParams:
+    """Randomise `base` at strength s ∈ [0, 1] in closed form (no rejection): wall_y ± 1.0·s, gap_x ± 2.0·s,
+    door_y ± 1.0·s, start ± (0.10 + 0.40·s) in x and y, heading ± (5° + 25°·s); clipped so the gap keeps
+    0.5 m of wall on each side and the door stays 1.0 m above the inner wall and 0.5 m below the top."""
+    b = as_arrays(base)
+    s = jnp.clip(jnp.asarray(strength, jnp.float32), 0.0, 1.0)
+    u = jax.random.uniform(key, (6,), jnp.float32, -1.0, 1.0)
+    # The wall must leave room above it for the door (only binds outside the curriculum's own schedule).
+    wall_hi = WORLD_SIZE - DOOR_TOP_SPARE - b.door_width - DOOR_ABOVE_WALL
+    wall_y = jnp.minimum(b.wall_y + WALL_Y_RANGE * s * u[0], wall_hi)
+    half_gap = b.gap_width / 2
+    gap_x = jnp.clip(b.gap_x + GAP_X_RANGE * s * u[1], GAP_SPARE + half_gap, WORLD_SIZE - GAP_SPARE - half_gap)
+    half_door = b.door_width / 2
+    door_lo = wall_y + DOOR_ABOVE_WALL + half_door
+    door_hi = WORLD_SIZE - DOOR_TOP_SPARE - half_door
+    door_y = jnp.clip(b.door_y + DOOR_Y_RANGE * s * u[2], door_lo, door_hi)
+    xy_jit = START_XY_JITTER[0] + START_XY_JITTER[1] * s
+    th_jit = START_THETA_JITTER[0] + START_THETA_JITTER[1] * s
+    return b.replace(
+        wall_y=wall_y,
+        gap_x=gap_x,
+        door_y=door_y,
+        start_x=b.start_x + xy_jit * u[3],
+        start_y=b.start_y + xy_jit * u[4],
+        start_theta=b.start_theta + th_jit * u[5],
+    )
+
+
+# Named evaluation geometries (SPEC §8): (gap_width, door_width), always d_coll = 0.50.
+EVAL_WIDTHS = {"easy": (3.0, 2.0), "medium": (2.5, 1.5), "hard": (2.0, 1.0), "generalization": (2.0, 1.0)}
+EVAL_D_COLL = 0.5
+
+
+def eval_params(name: str, key: jax.Array | None = None) -> EnvParams:
+    """The named evaluation geometry `easy|medium|hard|generalization` (without the start jitter, which the
+    evaluator adds per episode). `generalization` needs `key` and draws a full-strength randomised geometry."""
+    if name not in EVAL_WIDTHS:
+        raise ValueError(f"geometry name must be one of {sorted(EVAL_WIDTHS)}, got {name!r}")
+    gap_width, door_width = EVAL_WIDTHS[name]
+    base = fixed_geometry(gap_width=gap_width, door_width=door_width, d_coll=EVAL_D_COLL)
+    if name != "generalization":
+        return base
+    if key is None:
+        raise ValueError("eval_params('generalization') needs a PRNG key: it samples a randomised geometry")
+    return sample_geometry(key, base, 1.0)
+
+
+@struct.dataclass
+class GeometryDistribution:
+    """Where a new episode's geometry comes from: `base` randomised at `strength` (0 = start jitter only)."""
+
+    base: EnvParams
+    strength: jax.Array | float = 0.0
+
+    def sample(self, key: jax.Array) -> EnvParams:
+        return sample_geometry(key, self.base, self.strength)

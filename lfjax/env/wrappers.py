@@ -1,0 +1,136 @@
+"""Small composable wrappers over the functional env (brax `envs/wrappers` in spirit).
+
+- `AutoReset`: on termination or truncation, draws a new geometry from a `GeometryDistribution` and resets
+  in the same step; the finished episode's last observation is kept in `info["final_obs"]` so learners can
+  bootstrap time-outs correctly, and `info["outcome"]` keeps its outcome label.
+- `FrameStack`: the N most recent frames, newest first, flattened → [N · obs_dim]; at reset every slot holds
+  the first frame. N = 1 is allowed. Over `AutoReset` it restacks at episode boundaries and stacks
+  `final_obs` too.
+- `VmapEnv`: a batch of B independent envs, one key each.
+
+Every wrapper exposes `reset(key, params)` / `step(key, state, action, params)`; `params` is passed through
+to the wrapped env (an `EnvParams` for the bare env, a `GeometryDistribution` for `AutoReset`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from lfjax.env.env import EnvState, LeaderFollowerEnv
+from lfjax.env.geometry import EnvParams, GeometryDistribution
+
+
+class Wrapper:
+    """Forwards everything it does not override to the wrapped env."""
+
+    def __init__(self, env: Any):
+        self.env = env
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.env, name)
+
+
+@struct.dataclass
+class AutoResetState:
+    env_state: EnvState
+    params: EnvParams  # this episode's geometry
+    obs: jax.Array
+    reward: jax.Array
+    terminated: jax.Array
+    truncated: jax.Array
+    info: dict  # the env's info + "final_obs" [obs_dim]
+
+
+class AutoReset(Wrapper):
+    """Auto-reset with a new geometry drawn from the `GeometryDistribution` passed to reset/step."""
+
+    def reset(self, key: jax.Array, dist: GeometryDistribution) -> AutoResetState:
+        params = dist.sample(key)
+        s = self.env.reset(key, params)
+        return AutoResetState(s, params, s.obs, s.reward, s.terminated, s.truncated, {**s.info, "final_obs": s.obs})
+
+    def step(self, key: jax.Array, state: AutoResetState, action: jax.Array, dist: GeometryDistribution) -> AutoResetState:
+        stepped = self.env.step(key, state.env_state, action, state.params)
+        done = stepped.terminated | stepped.truncated
+        new_params = dist.sample(key)
+        fresh = self.env.reset(key, new_params)
+        pick = lambda a, b: jax.tree_util.tree_map(lambda x, y: jnp.where(done, x, y), a, b)  # noqa: E731
+        env_state = pick(fresh, stepped)
+        params = pick(new_params, state.params)
+        info = {**stepped.info, "final_obs": stepped.obs}
+        return AutoResetState(env_state, params, env_state.obs, stepped.reward, stepped.terminated,
+                              stepped.truncated, info)
+
+
+@struct.dataclass
+class FrameStackState:
+    inner: Any
+    frames: jax.Array  # [N, obs_dim], newest first
+    obs: jax.Array  # [N · obs_dim]
+    reward: jax.Array
+    terminated: jax.Array
+    truncated: jax.Array
+    info: dict
+
+
+class FrameStack(Wrapper):
+    """Stack the `num_frames` most recent frames, newest first."""
+
+    def __init__(self, env: Any, num_frames: int):
+        if not (isinstance(num_frames, int) and num_frames >= 1):
+            raise ValueError(f"frame_stack must be an int in [1, inf), got {num_frames!r}")
+        super().__init__(env)
+        self.num_frames = num_frames
+
+    @property
+    def obs_dim(self) -> int:
+        return self.env.obs_dim * self.num_frames
+
+    def reset(self, key: jax.Array, params: Any) -> FrameStackState:
+        s = self.env.reset(key, params)
+        frames = jnp.tile(s.obs[None], (self.num_frames, 1))
+        info = dict(s.info)
+        if "final_obs" in info:
+            info["final_obs"] = frames.reshape(-1)
+        return FrameStackState(s, frames, frames.reshape(-1), s.reward, s.terminated, s.truncated, info)
+
+    def step(self, key: jax.Array, state: FrameStackState, action: jax.Array, params: Any) -> FrameStackState:
+        s = self.env.step(key, state.inner, action, params)
+        older = state.frames[:-1]  # [N-1, obs_dim]
+        shifted = jnp.concatenate([s.obs[None], older], 0)
+        info = dict(s.info)
+        if "final_obs" in info:  # over AutoReset: s.obs already belongs to the next episode when done
+            done = s.terminated | s.truncated
+            info["final_obs"] = jnp.concatenate([info["final_obs"][None], older], 0).reshape(-1)
+            frames = jnp.where(done, jnp.tile(s.obs[None], (self.num_frames, 1)), shifted)
+        else:
+            frames = shifted
+        return FrameStackState(s, frames, frames.reshape(-1), s.reward, s.terminated, s.truncated, info)
+
+
+class VmapEnv(Wrapper):
+    """B independent copies; `params` is shared by all (`batched_params=False`) or given per env."""
+
+    def __init__(self, env: Any, batch_size: int, batched_params: bool = False):
+        if not (isinstance(batch_size, int) and batch_size >= 1):
+            raise ValueError(f"num_envs must be an int in [1, inf), got {batch_size!r}")
+        super().__init__(env)
+        self.batch_size = batch_size
+        self._p_axis = 0 if batched_params else None
+
+    def reset(self, key: jax.Array, params: Any) -> Any:
+        keys = jax.random.split(key, self.batch_size)
+        return jax.vmap(self.env.reset, in_axes=(0, self._p_axis))(keys, params)
+
+    def step(self, key: jax.Array, state: Any, action: jax.Array, params: Any) -> Any:
+        keys = jax.random.split(key, self.batch_size)
+        return jax.vmap(self.env.step, in_axes=(0, 0, 0, self._p_axis))(keys, state, action, params)
+
+
+def make_training_env(config: Any, frame_stack: int, num_envs: int) -> VmapEnv:
+    """The env stack the learner scans over: VmapEnv(FrameStack(AutoReset(LeaderFollowerEnv)))."""
+    return VmapEnv(FrameStack(AutoReset(LeaderFollowerEnv(config)), frame_stack), num_envs)

@@ -1,0 +1,149 @@
+"""Evaluation: many greedy episodes vmapped in one compiled rollout → metrics with 95% intervals.
+
+    metrics = lfjax.evaluate(policy, "hard", num_episodes=500, key=jax.random.PRNGKey(0))
+
+`policy` is anything with the policy interface: an object with `act(obs) -> [B]` (a learned policy) or a
+privileged controller with `act_with_state(obs, env_state, params, key) -> [B]`; `frame_stack` and
+`actions` attributes are read when present. `params` is an `EnvParams` (a fixed geometry; each episode
+gets the SPEC §8 start jitter) or a geometry name (`easy|medium|hard|generalization`; generalization draws
+a fresh full-strength randomised geometry per episode from the key).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lfjax.env import geometry as geo
+from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
+from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
+from lfjax.env.wrappers import FrameStack
+
+EVAL_KEY = 20_240_601  # the default fixed evaluation key
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval for a binomial rate."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def episode_distribution(params: geo.EnvParams | str) -> geo.GeometryDistribution:
+    """The per-episode geometry distribution of an evaluation setting."""
+    if isinstance(params, str):
+        base = geo.eval_params("hard" if params == "generalization" else params)
+        return geo.GeometryDistribution(base, 1.0 if params == "generalization" else 0.0)
+    geo.validate_params(params)
+    return geo.GeometryDistribution(geo.as_arrays(params), 0.0)
+
+
+def _action_table_name(policy: Any) -> str:
+    actions = getattr(policy, "actions", None)
+    if actions is None:
+        return "golden_ratio"
+    for name, fn in (("golden_ratio", golden_ratio_actions), ("uniform", uniform_actions)):
+        table = fn()
+        if actions.shape == table.shape and bool(jnp.allclose(actions, table)):
+            return name
+    raise ValueError(f"policy.actions matches none of the action tables {sorted(ACTION_TABLES)}")
+
+
+def rollout_episodes(
+    policy: Any, dist: geo.GeometryDistribution, num_episodes: int, key: jax.Array, env_config: EnvConfig
+) -> dict[str, jax.Array]:
+    """Run `num_episodes` episodes to their end in one compiled while-loop → per-episode arrays."""
+    frame_stack = int(getattr(policy, "frame_stack", 1))
+    env = FrameStack(LeaderFollowerEnv(env_config), frame_stack)
+    privileged = bool(getattr(policy, "privileged", False))
+    geo_key, act_key = jax.random.split(key)
+
+    def act(obs, state, params, k):
+        if privileged:
+            return policy.act_with_state(obs, state.inner, params, k)
+        return policy.act(obs)
+
+    @jax.jit
+    def run(geo_key, act_key):
+        params = jax.vmap(dist.sample)(jax.random.split(geo_key, num_episodes))
+        state = jax.vmap(env.reset)(jax.random.split(geo_key, num_episodes), params)
+        n = num_episodes
+        carry0 = dict(
+            state=state, t=jnp.zeros((), jnp.int32), key=act_key,
+            done=jnp.zeros((n,), bool), outcome=jnp.zeros((n,), jnp.int32),
+            steps=jnp.zeros((n,), jnp.int32), final_distance=state.info["goal_distance"],
+            ret=jnp.zeros((n,), jnp.float32),
+        )
+
+        def cond(c):
+            return (c["t"] < env_config.max_steps) & ~jnp.all(c["done"])
+
+        def body(c):
+            k, k_act = jax.random.split(c["key"])
+            a = act(c["state"].obs, c["state"], params, k_act)
+            s = jax.vmap(env.step, in_axes=(None, 0, 0, 0))(k, c["state"], a, params)
+            live = ~c["done"]
+            ended = live & (s.terminated | s.truncated)
+            return dict(
+                state=s, t=c["t"] + 1, key=k, done=c["done"] | ended,
+                outcome=jnp.where(ended, s.info["outcome"], c["outcome"]),
+                steps=c["steps"] + live.astype(jnp.int32),
+                final_distance=jnp.where(live, s.info["goal_distance"], c["final_distance"]),
+                ret=c["ret"] + jnp.where(live, s.reward, 0.0),
+            )
+
+        c = jax.lax.while_loop(cond, body, carry0)
+        return {k: c[k] for k in ("outcome", "steps", "final_distance", "ret")} | {"params": params}
+
+    return run(geo_key, act_key)
+
+
+def summarize(outcome: np.ndarray, steps: np.ndarray, final_distance: np.ndarray, dt: float) -> dict[str, Any]:
+    """Rates (with Wilson intervals), time to goal over successes and final distance."""
+    n = int(outcome.shape[0])
+    out: dict[str, Any] = {"num_episodes": n}
+    for name, code in (("success", SUCCESS), ("timeout", TIMEOUT), ("collision_leader", COLLISION_LEADER),
+                       ("collision_follower", COLLISION_FOLLOWER), ("collision_robots", COLLISION_ROBOTS)):
+        k = int(np.sum(outcome == code))
+        out[f"{name}_rate"] = k / n
+        out[f"{name}_ci95"] = list(wilson_interval(k, n))
+    k_coll = int(np.sum(np.isin(outcome, [COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS])))
+    out["collision_rate"] = k_coll / n
+    out["collision_ci95"] = list(wilson_interval(k_coll, n))
+    t_goal = steps[outcome == SUCCESS] * dt
+    out["time_to_goal_mean"] = float(np.mean(t_goal)) if t_goal.size else None
+    out["time_to_goal_std"] = float(np.std(t_goal)) if t_goal.size else None
+    out["final_distance_mean"] = float(np.mean(final_distance))
+    out["final_distance_std"] = float(np.std(final_distance))
+    return out
+
+
+def evaluate(
+    policy: Any,
+    params: geo.EnvParams | str = "hard",
+    num_episodes: int = 500,
+    key: jax.Array | None = None,
+    env_config: EnvConfig | None = None,
+) -> dict[str, Any]:
+    """Greedy evaluation of `policy` on a fixed geometry or a named setting → metrics dict (SPEC §8)."""
+    if not (isinstance(num_episodes, int) and num_episodes >= 1):
+        raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
+    dist = episode_distribution(params)
+    if env_config is None:
+        env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
+    key = jax.random.PRNGKey(EVAL_KEY) if key is None else key
+    res = rollout_episodes(policy, dist, num_episodes, key, env_config)
+    res = jax.device_get(res)
+    out = summarize(np.asarray(res["outcome"]), np.asarray(res["steps"]), np.asarray(res["final_distance"]),
+                    env_config.dt)
+    out["return_mean"] = float(np.mean(res["ret"]))
+    out["geometry"] = params if isinstance(params, str) else "fixed"
+    return out
