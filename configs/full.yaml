@@ -1,0 +1,3 @@
+# Full architecture = the paper protocol.
+inherit: paper.yaml
+name: full

@@ -1,0 +1,5 @@
+# Full with target_mode: goal — the literal reading of the paper (SPEC §4): no milestone guidance.
+inherit: paper.yaml
+name: full_goal_target
+env:
+  target_mode: goal

@@ -1,0 +1,5 @@
+# No Curriculum: the same 40k episodes, all under phase-3 conditions (gap 2.0, door 1.0, d_coll 0.50, full randomisation).
+inherit: paper.yaml
+name: no_curriculum
+curriculum:
+  enabled: false

@@ -1,0 +1,1 @@
+"""The learner: Q-networks, replay buffers (PER and uniform) and the DQN update."""

@@ -1,0 +1,132 @@
+"""Functional replay buffers, one interface: `init / add / sample / update_priorities`, state is a pytree.
+
+`PrioritizedReplay` is proportional PER (Schaul et al. 2016): P(i) ∝ p_i with p_i = (|δ_i| + ε)^α, new
+transitions at the running max priority, stratified sampling, importance weights (N·P(i))^−β normalised by
+their max over the batch. Sampling takes a fresh cumulative sum of the priorities and a binary search (`searchsorted`) every
+time: nothing is accumulated across updates, so there is no sum-tree drift, an unfilled slot (priority 0) is
+never returned and the weights stay finite. `UniformReplay` shares the state and interface (weights = 1).
+
+Each transition is stored once: the stacked observation [D] and only the newest frame of the next
+observation [F]; the next stack is rebuilt as [next_frame, obs[:-F]] (valid across auto-resets because the
+stored next frame is the episode's final frame).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+
+@struct.dataclass
+class ReplayState:
+    obs: jax.Array  # [C, D] stacked observation
+    next_frame: jax.Array  # [C, F] newest frame of the next observation
+    action: jax.Array  # [C] int32
+    reward: jax.Array  # [C]
+    discount: jax.Array  # [C] 0 after a terminal transition, 1 otherwise (time-outs bootstrap)
+    priority: jax.Array  # [C] p^α, 0 for unfilled slots
+    max_priority: jax.Array  # []
+    insert_pos: jax.Array  # [] int32
+    size: jax.Array  # [] int32
+
+
+@struct.dataclass
+class Batch:
+    obs: jax.Array  # [B, D]
+    action: jax.Array  # [B]
+    reward: jax.Array  # [B]
+    discount: jax.Array  # [B]
+    next_obs: jax.Array  # [B, D]
+
+
+def next_obs_from(obs: jax.Array, next_frame: jax.Array) -> jax.Array:
+    """Rebuild the stacked next observation: [next_frame, obs without its oldest frame] → [..., D]."""
+    f = next_frame.shape[-1]
+    return jnp.concatenate([next_frame, obs[..., : obs.shape[-1] - f]], axis=-1)
+
+
+class UniformReplay:
+    """Uniform replay with the PER interface (priorities are ignored; weights are 1)."""
+
+    prioritized = False
+
+    def __init__(self, capacity: int, obs_dim: int, frame_dim: int):
+        self.capacity, self.obs_dim, self.frame_dim = capacity, obs_dim, frame_dim
+
+    def init(self) -> ReplayState:
+        c = self.capacity
+        return ReplayState(
+            obs=jnp.zeros((c, self.obs_dim), jnp.float32), next_frame=jnp.zeros((c, self.frame_dim), jnp.float32),
+            action=jnp.zeros((c,), jnp.int32), reward=jnp.zeros((c,), jnp.float32),
+            discount=jnp.zeros((c,), jnp.float32), priority=jnp.zeros((c,), jnp.float32),
+            max_priority=jnp.ones((), jnp.float32), insert_pos=jnp.zeros((), jnp.int32), size=jnp.zeros((), jnp.int32),
+        )
+
+    def add(self, state: ReplayState, obs: jax.Array, next_frame: jax.Array, action: jax.Array, reward: jax.Array,
+            discount: jax.Array, valid: jax.Array | bool = True) -> ReplayState:
+        """Write n transitions ([n, D], [n, F], [n], [n], [n]) at the ring position, at max priority.
+        `valid=False` writes nothing (the scatter drops out-of-range slots, so no buffer is copied)."""
+        n = obs.shape[0]
+        valid = jnp.asarray(valid, bool)
+        idx = (state.insert_pos + jnp.arange(n, dtype=jnp.int32)) % self.capacity  # [n]
+        idx = jnp.where(valid, idx, self.capacity)
+        put = lambda buf, x: buf.at[idx].set(x, mode="drop")  # noqa: E731
+        n_added = jnp.where(valid, n, 0).astype(jnp.int32)
+        return state.replace(
+            obs=put(state.obs, obs), next_frame=put(state.next_frame, next_frame),
+            action=put(state.action, action.astype(jnp.int32)), reward=put(state.reward, reward),
+            discount=put(state.discount, discount),
+            priority=put(state.priority, jnp.broadcast_to(state.max_priority, (n,))),
+            insert_pos=(state.insert_pos + n_added) % self.capacity,
+            size=jnp.minimum(state.size + n_added, self.capacity),
+        )
+
+    def _gather(self, state: ReplayState, idx: jax.Array) -> Batch:
+        obs = state.obs[idx]
+        return Batch(obs=obs, action=state.action[idx], reward=state.reward[idx], discount=state.discount[idx],
+                     next_obs=next_obs_from(obs, state.next_frame[idx]))
+
+    def sample(self, state: ReplayState, key: jax.Array, batch_size: int, beta: jax.Array) -> tuple[jax.Array, Batch, jax.Array]:
+        """(indices [B], batch, importance weights [B]) drawn uniformly from the filled slots."""
+        del beta
+        idx = jax.random.randint(key, (batch_size,), 0, jnp.maximum(state.size, 1), jnp.int32)
+        return idx, self._gather(state, idx), jnp.ones((batch_size,), jnp.float32)
+
+    def update_priorities(self, state: ReplayState, idx: jax.Array, td_abs: jax.Array) -> ReplayState:
+        del idx, td_abs
+        return state
+
+
+class PrioritizedReplay(UniformReplay):
+    """Proportional PER with stratified sampling over a fresh cumulative sum (drift-free)."""
+
+    prioritized = True
+
+    def __init__(self, capacity: int, obs_dim: int, frame_dim: int, alpha: float = 0.6, eps: float = 1e-6):
+        super().__init__(capacity, obs_dim, frame_dim)
+        self.alpha, self.eps = alpha, eps
+
+    def sample(self, state: ReplayState, key: jax.Array, batch_size: int, beta: jax.Array) -> tuple[jax.Array, Batch, jax.Array]:
+        """Stratified proportional sampling: one draw per equal-mass stratum of the priority mass."""
+        cumsum = jnp.cumsum(state.priority)  # [C], non-decreasing: priorities are ≥ 0
+        total = cumsum[-1]
+        u = (jnp.arange(batch_size, dtype=jnp.float32) + jax.random.uniform(key, (batch_size,))) / batch_size
+        # side='right' returns the first slot whose cumulative mass exceeds the target, so its own priority
+        # is > 0 (never an unfilled slot); the clip only guards a target rounded up to exactly `total`.
+        idx = jnp.searchsorted(cumsum, u * total, side="right").astype(jnp.int32)
+        idx = jnp.clip(idx, 0, jnp.maximum(state.size, 1) - 1)
+        prio = state.priority[idx]  # [B], > 0
+        # w_i = (N·P(i))^−β, normalised by the batch's max. (Normalising by the buffer-wide max, i.e. by the
+        # smallest priority ever stored, lets the odd near-zero-priority sample outweigh the rest of its batch
+        # by 10³–10⁴ and starves Adam of signal: measured here, Q drifted to ≈690 with success 0.)
+        weights = (jnp.min(prio) / prio) ** beta
+        return idx, self._gather(state, idx), weights.astype(jnp.float32)
+
+    def update_priorities(self, state: ReplayState, idx: jax.Array, td_abs: jax.Array) -> ReplayState:
+        """p_i = (|δ_i| + ε)^α for the sampled slots; the running max follows."""
+        """Slots ≥ capacity are dropped (how a gated update writes nothing)."""
+        prio = (jnp.abs(td_abs) + self.eps) ** self.alpha
+        written = jnp.where(idx < self.capacity, prio, 0.0)
+        return state.replace(priority=state.priority.at[idx].set(prio, mode="drop"),
+                             max_priority=jnp.maximum(state.max_priority, jnp.max(written)))

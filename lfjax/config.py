@@ -1,0 +1,221 @@
+"""Training configuration as frozen dataclasses, loaded from YAML (with `inherit:`), validated up front.
+
+Every error names its field (dotted path) and the allowed range, and is raised before anything is compiled
+or written. A YAML file may start with `inherit: other.yaml` (relative to itself) and override any subset.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from lfjax.env.curriculum import CurriculumConfig
+from lfjax.env.env import EnvConfig
+from lfjax.env.reward import RewardConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentConfig:
+    dueling: bool = True
+    double_q: bool = True
+    layer_norm: bool = True
+    hidden: int = 256
+    num_layers: int = 3
+    head_hidden: int = 128
+    lr: float = 5e-4
+    max_grad_norm: float = 10.0
+    gamma: float = 0.99
+    huber_delta: float = 1.0
+    target_update: str = "soft"  # "soft": Polyak τ every update; "hard": copy every hard_update_every updates
+    tau: float = 0.005
+    hard_update_every: int = 1000
+
+
+@dataclasses.dataclass(frozen=True)
+class ReplayConfig:
+    prioritized: bool = True
+    capacity: int = 100_000
+    batch_size: int = 128
+    alpha: float = 0.6
+    beta_start: float = 0.4
+    beta_end: float = 1.0
+    priority_eps: float = 1e-6
+    warmup: int = 1000  # transitions before the first gradient update
+
+
+@dataclasses.dataclass(frozen=True)
+class ExplorationConfig:
+    eps_start: float = 1.0
+    eps_end: float = 0.02
+    eps_decay_episodes: int = 10_000
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
+    curriculum: CurriculumConfig = dataclasses.field(default_factory=CurriculumConfig)
+    agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)
+    replay: ReplayConfig = dataclasses.field(default_factory=ReplayConfig)
+    exploration: ExplorationConfig = dataclasses.field(default_factory=ExplorationConfig)
+    name: str = "full"
+    frame_stack: int = 3
+    num_envs: int = 12
+    episodes: int = 40_000  # per seed, counted over its parallel envs
+    chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
+    checkpoint_every: int = 10  # chunks between checkpoints
+    success_window: int = 100  # episodes in the running success rate
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+def _fail(field: str, allowed: str, value: Any) -> None:
+    raise ValueError(f"{field} must be {allowed}, got {value!r}")
+
+
+def _int(field: str, v: Any, lo: int) -> None:
+    if not (isinstance(v, int) and not isinstance(v, bool) and v >= lo):
+        _fail(field, f"an int in [{lo}, inf)", v)
+
+
+def _real(field: str, v: Any, lo: float, hi: float, lo_open: bool, hi_open: bool) -> None:
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if not ok:
+        _fail(field, f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}", v)
+
+
+def validate(cfg: TrainConfig) -> None:
+    a, r, e = cfg.agent, cfg.replay, cfg.exploration
+    _int("num_envs", cfg.num_envs, 1)
+    _int("frame_stack", cfg.frame_stack, 1)
+    _int("episodes", cfg.episodes, 1)
+    _int("chunk_steps", cfg.chunk_steps, 1)
+    _int("checkpoint_every", cfg.checkpoint_every, 1)
+    _int("success_window", cfg.success_window, 1)
+    _int("agent.hidden", a.hidden, 1)
+    _int("agent.num_layers", a.num_layers, 0)
+    _int("agent.head_hidden", a.head_hidden, 1)
+    _int("agent.hard_update_every", a.hard_update_every, 1)
+    _real("agent.lr", a.lr, 0, 1, True, False)
+    _real("agent.max_grad_norm", a.max_grad_norm, 0, math.inf, True, True)
+    _real("agent.gamma", a.gamma, 0, 1, False, False)
+    _real("agent.huber_delta", a.huber_delta, 0, math.inf, True, True)
+    _real("agent.tau", a.tau, 0, 1, True, False)
+    if a.target_update not in ("soft", "hard"):
+        _fail("agent.target_update", "one of ['hard', 'soft']", a.target_update)
+    _int("replay.capacity", r.capacity, 1)
+    _int("replay.batch_size", r.batch_size, 1)
+    if r.batch_size > r.capacity:
+        _fail("replay.batch_size", f"≤ replay.capacity = {r.capacity}", r.batch_size)
+    _int("replay.warmup", r.warmup, 0)
+    if r.warmup > r.capacity:
+        _fail("replay.warmup", f"≤ replay.capacity = {r.capacity}", r.warmup)
+    if cfg.num_envs > r.capacity:
+        _fail("num_envs", f"≤ replay.capacity = {r.capacity}", cfg.num_envs)
+    _real("replay.alpha", r.alpha, 0, 1, False, False)
+    _real("replay.beta_start", r.beta_start, 0, 1, False, False)
+    _real("replay.beta_end", r.beta_end, 0, 1, False, False)
+    _real("replay.priority_eps", r.priority_eps, 0, 1, True, False)
+    _real("exploration.eps_start", e.eps_start, 0, 1, False, False)
+    _real("exploration.eps_end", e.eps_end, 0, 1, False, False)
+    if e.eps_end > e.eps_start:
+        _fail("exploration.eps_end", f"≤ exploration.eps_start = {e.eps_start} (the schedule decays)", e.eps_end)
+    _int("exploration.eps_decay_episodes", e.eps_decay_episodes, 1)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# dict <-> dataclass
+
+
+def _from_dict(cls: type, data: Any, path: str) -> Any:
+    if not isinstance(data, dict):
+        raise ValueError(f"{path or 'config'} must be a mapping, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        where = f"{path}." if path else ""
+        raise ValueError(f"unknown config key(s) {', '.join(where + k for k in unknown)}; allowed: {sorted(names)}")
+    kwargs = {}
+    for k, v in data.items():
+        t = hints[k]
+        sub = f"{path}.{k}" if path else k
+        if dataclasses.is_dataclass(t):
+            kwargs[k] = _from_dict(t, v, sub)
+        elif typing.get_origin(t) is tuple and isinstance(v, list):
+            kwargs[k] = tuple(v)
+        elif t is float and isinstance(v, int) and not isinstance(v, bool):
+            kwargs[k] = float(v)
+        else:
+            kwargs[k] = v
+    try:
+        return cls(**kwargs)
+    except ValueError as err:
+        if path and not str(err).startswith(("EnvConfig", "RewardConfig", "curriculum")):
+            raise ValueError(f"{path}: {err}") from None
+        raise
+
+
+def to_dict(cfg: Any) -> dict:
+    """Plain nested dict of a config (tuples as lists), the form written to YAML."""
+    out = {}
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        out[f.name] = to_dict(v) if dataclasses.is_dataclass(v) else (list(v) if isinstance(v, tuple) else v)
+    return out
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(base[k], v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
+    return out
+
+
+def _load_yaml(path: Path, seen: tuple = ()) -> dict:
+    if not path.is_file():
+        raise ValueError(f"config file {str(path)!r} does not exist")
+    if path.resolve() in seen:
+        raise ValueError(f"config inherit cycle through {str(path)!r}")
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"config file {str(path)!r} must hold a mapping")
+    parent = data.pop("inherit", None)
+    if parent is None:
+        return data
+    return _merge(_load_yaml(path.parent / parent, seen + (path.resolve(),)), data)
+
+
+def from_dict(data: dict) -> TrainConfig:
+    return _from_dict(TrainConfig, data, "")
+
+
+def load_config(path: str | Path, overrides: dict | None = None) -> TrainConfig:
+    """Load a YAML config (following `inherit:`), apply nested `overrides`, validate."""
+    data = _load_yaml(Path(path))
+    if overrides:
+        data = _merge(data, overrides)
+    return from_dict(data)
+
+
+def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
+    """Dotted names of the fields where two config dicts differ."""
+    out = []
+    for k in sorted(set(a) | set(b)):
+        va, vb = a.get(k), b.get(k)
+        name = f"{prefix}{k}"
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += config_diff(va, vb, name + ".")
+        elif va != vb:
+            out.append(f"{name}: {va!r} != {vb!r}")
+    return out
+
+
+__all__ = ["AgentConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "ReplayConfig", "RewardConfig",
+           "TrainConfig", "config_diff", "from_dict", "load_config", "to_dict"]

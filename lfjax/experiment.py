@@ -1,0 +1,298 @@
+"""The host-side training loop: compiled chunks of `Learner.chunk`, vmapped over seeds and sharded over the
+visible devices, with logs, a progress bar, orbax checkpoints of the whole carry, resume and signals.
+
+Only at chunk boundaries does anything come back to the host: per-chunk metrics (one JSONL line per seed),
+the progress bar, and every `checkpoint_every` chunks a checkpoint. SIGTERM/SIGINT finish the running
+chunk, save, and exit cleanly; a SIGKILL loses at most the chunks since the last checkpoint. Resuming
+replays nothing: the restored carry goes into the same compiled program, so a resumed run ends
+bit-identical to an uninterrupted one on the same machine.
+
+Canonical execution shape: the vmapped program over the run's seed list. A seed trained alone and the same
+seed inside `--seed 0..4` agree closely but not bitwise (vmap changes XLA's fusion); reproduce a figure
+with the seed list it was made with.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import yaml
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from lfjax.config import TrainConfig, config_diff, to_dict
+from lfjax.policy import POLICY_FILE, save_policy
+from lfjax.train import Carry, Learner
+
+RUN_FILE = "run.json"
+CONFIG_FILE = "config.yaml"
+CHECKPOINT_DIR = "checkpoints"
+
+
+class TrainingDiverged(RuntimeError):
+    """A non-finite loss or Q-value appeared; the last good checkpoint is kept."""
+
+
+def parse_seeds(text: str) -> list[int]:
+    """`0..4` (inclusive), `0,2,5` or `3` → sorted unique non-negative ints; anything else is an error."""
+    text = str(text).strip()
+    err = ValueError(f"--seed must look like '0..4' (inclusive range), '0,2,5' or '3' with ints ≥ 0, got {text!r}")
+    try:
+        if ".." in text:
+            lo_s, hi_s = text.split("..")
+            lo, hi = int(lo_s), int(hi_s)
+            if lo < 0 or hi < lo:
+                raise err
+            return list(range(lo, hi + 1))
+        seeds = [int(s) for s in text.split(",")]
+    except (TypeError, ValueError):
+        raise err from None
+    if any(s < 0 for s in seeds):
+        raise err
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seed lists a seed twice: {text!r}")
+    return seeds
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                              cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
+    except Exception:  # noqa: BLE001
+        return "unknown"
+
+
+def seed_mesh(num_seeds: int) -> NamedSharding:
+    """Shard the seed axis over the largest number of visible devices that divides the seed count."""
+    devices = jax.devices()
+    n = max(d for d in range(1, len(devices) + 1) if num_seeds % d == 0)
+    mesh = Mesh(np.array(devices[:n]), ("seed",))
+    return NamedSharding(mesh, PartitionSpec("seed"))
+
+
+def _tree_hash(tree: Any) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    for leaf in jax.tree_util.tree_leaves(jax.device_get(tree)):
+        h.update(np.ascontiguousarray(leaf).tobytes())
+    return h.hexdigest()
+
+
+def params_hash(carry: Carry, seed_index: int | None = None) -> str:
+    """SHA-256 of the online parameters (of one seed, or of all)."""
+    params = carry.train.params
+    if seed_index is not None:
+        params = jax.tree_util.tree_map(lambda x: x[seed_index], params)
+    return _tree_hash(params)
+
+
+@dataclasses.dataclass
+class RunResult:
+    status: str  # "finished" | "interrupted"
+    chunks: int
+    out_dir: Path
+    carry: Carry
+
+
+class _StopFlag:
+    def __init__(self) -> None:
+        self.requested = False
+        self._old: dict = {}
+
+    def __enter__(self) -> _StopFlag:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            try:
+                self._old[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread
+                pass
+        return self
+
+    def _handle(self, signum, frame) -> None:  # noqa: ARG002
+        self.requested = True
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def _checkpoint_manager(out_dir: Path):
+    import orbax.checkpoint as ocp
+
+    options = ocp.CheckpointManagerOptions(max_to_keep=2, enable_async_checkpointing=False, create=True)
+    return ocp.CheckpointManager((out_dir / CHECKPOINT_DIR).absolute(), options=options)
+
+
+def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume: bool) -> None:
+    """Refuse to mix runs: a fresh run needs an empty/new directory; a resume needs the same config and seeds
+    and a checkpoint. Raises ValueError before anything is compiled or written."""
+    run_file = out_dir / RUN_FILE
+    if resume:
+        if not run_file.is_file():
+            raise ValueError(f"--resume: {str(out_dir)!r} holds no run (no {RUN_FILE})")
+        stored = json.loads(run_file.read_text())
+        diff = config_diff(stored["config"], to_dict(config))
+        if diff:
+            raise ValueError("--resume: the config differs from the checkpoint's in: " + "; ".join(diff))
+        if stored["seeds"] != seeds:
+            raise ValueError(f"--resume: the run has seeds {stored['seeds']}, not {seeds}")
+        ckpt = out_dir / CHECKPOINT_DIR
+        if not ckpt.is_dir() or not any(p.name.isdigit() for p in ckpt.iterdir()):
+            raise ValueError(f"--resume: no checkpoint under {str(ckpt)!r}")
+        return
+    if run_file.exists():
+        stored = json.loads(run_file.read_text())
+        same = not config_diff(stored.get("config", {}), to_dict(config)) and stored.get("seeds") == seeds
+        what = "this run (use --resume to continue it)" if same else "a different run"
+        raise ValueError(f"--out {str(out_dir)!r} already holds {what}")
+    if out_dir.exists() and any(out_dir.iterdir()):
+        raise ValueError(f"--out {str(out_dir)!r} exists and is not empty")
+
+
+def _log_line(metrics: dict, i: int, chunk: int, elapsed: float) -> str:
+    row = {"chunk": chunk, "wall_s": round(elapsed, 2)}
+    for k, v in metrics.items():
+        x = np.asarray(v)[i].item()
+        row[k] = x if isinstance(x, (bool, int)) else (round(x, 6) if math.isfinite(x) else str(x))
+    return json.dumps(row)
+
+
+def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:
+    for s in seeds:
+        log = out_dir / f"seed{s}" / "log.jsonl"
+        if log.is_file():
+            keep = [ln for ln in log.read_text().splitlines() if ln and json.loads(ln)["chunk"] <= last_chunk]
+            log.write_text("".join(ln + "\n" for ln in keep))
+
+
+def run_experiment(
+    config: TrainConfig,
+    seeds: list[int],
+    out_dir: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+    max_chunks: int | None = None,
+    command: str | None = None,
+) -> RunResult:
+    """Train `seeds` (vmapped, one program) under `config` into `out_dir`. `max_chunks` stops early (tests)."""
+    out_dir = Path(out_dir)
+    prepare_out_dir(out_dir, config, seeds, resume)
+    learner = Learner(config)
+    sharding = seed_mesh(len(seeds))
+    keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
+    init = jax.jit(jax.vmap(learner.init), out_shardings=sharding)
+    chunk_fn = jax.jit(jax.vmap(learner.chunk), in_shardings=(sharding,), out_shardings=sharding,
+                       donate_argnums=0)
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    mngr = _checkpoint_manager(out_dir)
+    chunk = 0
+    if resume:
+        abstract = jax.eval_shape(jax.vmap(learner.init), keys)
+        abstract = jax.tree_util.tree_map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding), abstract)
+        chunk = mngr.latest_step()
+        try:
+            import orbax.checkpoint as ocp
+
+            carry = mngr.restore(chunk, args=ocp.args.StandardRestore(abstract))
+        except Exception as err:  # noqa: BLE001
+            raise ValueError(f"checkpoint {str(out_dir / CHECKPOINT_DIR / str(chunk))!r} is corrupt or unreadable: "
+                             f"{type(err).__name__}: {str(err)[:300]}") from None
+        _truncate_logs(out_dir, seeds, chunk)
+    else:
+        meta = {"config": to_dict(config), "seeds": seeds, "git_commit": _git_commit(), "command": command,
+                "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "started": time.ctime()}
+        (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
+        (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
+        carry = init(keys)
+    for s in seeds:
+        (out_dir / f"seed{s}").mkdir(exist_ok=True)
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.episodes, unit="ep", desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
+                   dynamic_ncols=True)
+    t0, last_saved, status = time.time(), chunk, "finished"
+    steps_before = int(np.min(np.asarray(carry.env_steps)))
+    with _StopFlag() as stop:
+        while not bool(np.all(np.asarray(carry.finished))):
+            if max_chunks is not None and chunk >= max_chunks:
+                status = "interrupted"
+                break
+            t_chunk = time.time()
+            new_carry, metrics = chunk_fn(carry)
+            metrics = jax.device_get(metrics)
+            bad = ~np.isfinite(metrics["loss"]) | ~np.isfinite(metrics["q_abs_max"])
+            if bad.any():
+                which = [seeds[i] for i in np.flatnonzero(bad)]
+                raise TrainingDiverged(f"non-finite loss/Q in chunk {chunk + 1} (seeds {which}); "
+                                       f"the last good checkpoint (chunk {last_saved}) is kept in {out_dir}")
+            carry, chunk = new_carry, chunk + 1
+            elapsed = time.time() - t0
+            for i, s in enumerate(seeds):
+                with open(out_dir / f"seed{s}" / "log.jsonl", "a") as f:
+                    f.write(_log_line(metrics, i, chunk, elapsed) + "\n")
+            done_all = bool(np.all(metrics["finished"]))
+            if chunk % config.checkpoint_every == 0 or done_all or stop.requested:
+                mngr.save(chunk, args=_save_args(carry))
+                mngr.wait_until_finished()
+                last_saved = chunk
+            if bar is not None:
+                eps_now = int(np.mean(metrics["episodes"]))
+                bar.n = min(eps_now, config.episodes)
+                sps = np.sum(metrics["live_steps"]) * config.num_envs / max(time.time() - t_chunk, 1e-9)
+                bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
+                                success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}")
+                bar.refresh()
+            if stop.requested:
+                status = "interrupted"
+                break
+    if bar is not None:
+        bar.close()
+    if status == "finished":
+        _export(out_dir, seeds, learner, carry, config, time.time() - t0,
+                int(np.min(np.asarray(carry.env_steps))) - steps_before)
+    mngr.close()
+    return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
+
+
+def _save_args(carry: Carry):
+    import orbax.checkpoint as ocp
+
+    return ocp.args.StandardSave(carry)
+
+
+def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, config: TrainConfig,
+            wall_s: float, env_steps: int) -> None:
+    """Write each seed's final policy file and a summary."""
+    for i, s in enumerate(seeds):
+        params = jax.tree_util.tree_map(lambda x: x[i], carry.train.params)
+        save_policy(out_dir / f"seed{s}" / POLICY_FILE, params, learner.network, config.frame_stack, config.env,
+                    extra={"variant": config.name, "seed": s})
+        summary = {
+            "seed": s, "episodes": int(carry.episodes[i]), "env_steps": int(carry.env_steps[i]),
+            "updates": int(carry.train.updates[i]), "params_sha256": params_hash(carry, i),
+            "success_window": float(np.sum(carry.recent_success[i]) / config.success_window),
+            "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,
+        }
+        (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))
+
+
+def remove_checkpoints(out_dir: str | Path) -> None:
+    """Delete a run's (large) checkpoints, keeping logs and policies."""
+    shutil.rmtree(Path(out_dir) / CHECKPOINT_DIR, ignore_errors=True)
+
+
+__all__ = ["RunResult", "TrainingDiverged", "params_hash", "parse_seeds", "remove_checkpoints", "run_experiment"]

@@ -1,0 +1,224 @@
+"""The whole learner, top to bottom: Dueling Double DQN + PER + frame stacking on the curriculum, as one
+`jax.lax.scan` over vector steps, `vmap`-pable over seeds.
+
+    train = make_train(config)               # pure: key -> final Carry
+    final = jax.jit(jax.vmap(train))(keys)   # several seeds in one compiled program
+
+One vector step (all inside the scan carry, nothing decided in Python):
+    curriculum stage from the seed's global episode count → ε-greedy actions from the online network →
+    12 env steps with auto-reset (new geometry drawn from the stage) → replay add (at max priority) →
+    PER sample → Double-DQN update (Huber × importance weights, Adam, clip) → priority update →
+    soft target update → episode bookkeeping.
+The host-side loop (chunks, logs, checkpoints, resume) lives in `lfjax.experiment`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from lfjax.agent.dqn import TrainState, dqn_loss, epsilon_greedy, linear_schedule, make_optimizer, update_target
+from lfjax.agent.networks import QNetwork
+from lfjax.agent.replay import PrioritizedReplay, ReplayState, UniformReplay
+from lfjax.config import TrainConfig
+from lfjax.env import curriculum as cur
+from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
+from lfjax.env.geometry import GeometryDistribution
+from lfjax.env.reward import REWARD_TERMS
+from lfjax.env.wrappers import make_training_env
+
+
+@struct.dataclass
+class Carry:
+    """Everything one seed's training needs; checkpointed whole."""
+
+    train: TrainState
+    replay: ReplayState
+    env_state: Any  # FrameStackState batched over num_envs
+    key: jax.Array
+    env_steps: jax.Array  # [] int32 transitions collected
+    episodes: jax.Array  # [] int32 episodes finished (over all envs); drives the curriculum
+    ep_return: jax.Array  # [E] running return of each env's current episode
+    ep_length: jax.Array  # [E] int32
+    recent_success: jax.Array  # [W] last W episode outcomes (1 = success), a ring
+    recent_return: jax.Array  # [W]
+    finished: jax.Array  # [] bool: budget reached, the carry no longer changes
+
+
+def make_network(config: TrainConfig) -> QNetwork:
+    a = config.agent
+    return QNetwork(num_actions=config.env.num_actions, hidden=a.hidden, num_layers=a.num_layers,
+                    head_hidden=a.head_hidden, dueling=a.dueling, layer_norm=a.layer_norm)
+
+
+def make_replay(config: TrainConfig) -> UniformReplay:
+    r = config.replay
+    obs_dim = config.env.obs_dim * config.frame_stack
+    if r.prioritized:
+        return PrioritizedReplay(r.capacity, obs_dim, config.env.obs_dim, r.alpha, r.priority_eps)
+    return UniformReplay(r.capacity, obs_dim, config.env.obs_dim)
+
+
+class Learner:
+    """The pure pieces of training for one config: `init(key)`, `step(carry)`, `chunk(carry)`."""
+
+    def __init__(self, config: TrainConfig):
+        self.config = config
+        self.env = make_training_env(config.env, config.frame_stack, config.num_envs)
+        self.network = make_network(config)
+        self.replay = make_replay(config)
+        self.optimizer = make_optimizer(config.agent.lr, config.agent.max_grad_norm)
+        self.obs_dim = config.env.obs_dim * config.frame_stack
+
+    # -- schedules (functions of counters in the carry) ---------------------------------------------------
+    def epsilon(self, episodes: jax.Array) -> jax.Array:
+        e = self.config.exploration
+        return linear_schedule(e.eps_start, e.eps_end, e.eps_decay_episodes, episodes)
+
+    def beta(self, episodes: jax.Array) -> jax.Array:
+        r = self.config.replay
+        return linear_schedule(r.beta_start, r.beta_end, self.config.episodes, episodes)
+
+    def distribution(self, episodes: jax.Array) -> GeometryDistribution:
+        st = cur.stage(self.config.curriculum, episodes)
+        return GeometryDistribution(cur.stage_base(st), st.strength)
+
+    # -- init ---------------------------------------------------------------------------------------------
+    def init(self, key: jax.Array) -> Carry:
+        k_net, k_env, key = jax.random.split(key, 3)
+        params = self.network.init(k_net, jnp.zeros((1, self.obs_dim), jnp.float32))
+        ts = TrainState(params=params, target_params=params, opt_state=self.optimizer.init(params),
+                        updates=jnp.zeros((), jnp.int32))
+        env_state = self.env.reset(k_env, self.distribution(jnp.zeros((), jnp.int32)))
+        e, w = self.config.num_envs, self.config.success_window
+        return Carry(
+            train=ts, replay=self.replay.init(), env_state=env_state, key=key,
+            env_steps=jnp.zeros((), jnp.int32), episodes=jnp.zeros((), jnp.int32),
+            ep_return=jnp.zeros((e,), jnp.float32), ep_length=jnp.zeros((e,), jnp.int32),
+            recent_success=jnp.zeros((w,), jnp.float32), recent_return=jnp.zeros((w,), jnp.float32),
+            finished=jnp.zeros((), bool),
+        )
+
+    # -- one gradient update ------------------------------------------------------------------------------
+    def update(self, ts: TrainState, replay: ReplayState, key: jax.Array, beta: jax.Array, apply: jax.Array
+               ) -> tuple[TrainState, ReplayState, dict]:
+        """Sample, DDQN step, priorities, target. `apply` [] bool gates the whole update (warm-up, finished)."""
+        a = self.config.agent
+        idx, batch, weights = self.replay.sample(replay, key, self.config.replay.batch_size, beta)
+        grad_fn = jax.value_and_grad(dqn_loss, has_aux=True)
+        (loss, aux), grads = grad_fn(ts.params, ts.target_params, batch, weights, self.network.apply,
+                                     a.gamma, a.double_q, a.huber_delta)
+        grad_norm = optax.global_norm(grads)
+        upd, opt_state = self.optimizer.update(grads, ts.opt_state, ts.params)
+        new = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt_state, updates=ts.updates + 1)
+        new = update_target(new, a.target_update, a.tau, a.hard_update_every)
+        ts = jax.tree_util.tree_map(lambda n, o: jnp.where(apply, n, o), new, ts)
+        # Out-of-range slots are dropped by the scatter, so a gated update writes nothing (no buffer copy).
+        masked_idx = jnp.where(apply, idx, self.replay.capacity)
+        replay = self.replay.update_priorities(replay, masked_idx, jnp.abs(aux["td"]))
+        metrics = {"loss": loss, "q_mean": aux["q_mean"], "q_abs_max": aux["q_abs_max"],
+                   "td_abs": jnp.mean(jnp.abs(aux["td"])), "grad_norm": grad_norm, "is_weight_min": jnp.min(weights)}
+        return ts, replay, jax.tree_util.tree_map(lambda m: jnp.where(apply, m, 0.0), metrics)
+
+    # -- one vector step ----------------------------------------------------------------------------------
+    def step(self, c: Carry) -> tuple[Carry, dict]:
+        cfg = self.config
+        live = ~c.finished
+        key, k_act, k_env, k_upd = jax.random.split(c.key, 4)
+        eps = self.epsilon(c.episodes)
+        obs = c.env_state.obs  # [E, D]
+        q = self.network.apply(c.train.params, obs)  # [E, A]
+        action = epsilon_greedy(k_act, q, eps)
+        nxt = self.env.step(k_env, c.env_state, action, self.distribution(c.episodes))
+
+        frame = cfg.env.obs_dim
+        next_frame = nxt.info["final_obs"][:, :frame]  # [E, F]: the true next frame, also at a reset
+        discount = 1.0 - nxt.terminated.astype(jnp.float32)  # time-outs bootstrap
+        replay = self.replay.add(c.replay, obs, next_frame, action, nxt.reward, discount, valid=live)
+        ready = live & (replay.size >= cfg.replay.warmup)
+        ts, replay, upd_metrics = self.update(c.train, replay, k_upd, self.beta(c.episodes), ready)
+
+        # Episode bookkeeping: returns, lengths and a ring of the last W outcomes.
+        done = (nxt.terminated | nxt.truncated) & live  # [E]
+        ep_return = c.ep_return + nxt.reward
+        ep_length = c.ep_length + 1
+        outcome = nxt.info["outcome"]
+        w = cfg.success_window
+        slot = jnp.where(done, (c.episodes + jnp.cumsum(done) - 1) % w, w)  # w = dropped
+        recent_success = c.recent_success.at[slot].set((outcome == SUCCESS).astype(jnp.float32), mode="drop")
+        recent_return = c.recent_return.at[slot].set(ep_return, mode="drop")
+        n_done = jnp.sum(done).astype(jnp.int32)
+        fin = lambda x: jnp.sum(jnp.where(done, x, 0))  # noqa: E731
+        metrics = {
+            "episodes_done": n_done,
+            "successes": fin(outcome == SUCCESS),
+            "collision_leader": fin(outcome == COLLISION_LEADER),
+            "collision_follower": fin(outcome == COLLISION_FOLLOWER),
+            "collision_robots": fin(outcome == COLLISION_ROBOTS),
+            "timeouts": fin(outcome == TIMEOUT),
+            "return_sum": fin(ep_return),
+            "length_sum": fin(ep_length),
+            "updated": ready.astype(jnp.int32),
+            "live_steps": live.astype(jnp.int32),
+            **{f"{k}_sum": jnp.where(live, jnp.sum(nxt.info[k]), 0.0) for k in REWARD_TERMS},
+            **upd_metrics,
+        }
+        new = Carry(
+            train=ts, replay=replay,
+            env_state=jax.tree_util.tree_map(lambda n, o: jnp.where(live, n, o), nxt, c.env_state),
+            key=jnp.where(live, key, c.key),
+            env_steps=c.env_steps + live * cfg.num_envs,
+            episodes=c.episodes + n_done,
+            ep_return=jnp.where(live, jnp.where(done, 0.0, ep_return), c.ep_return),
+            ep_length=jnp.where(live, jnp.where(done, 0, ep_length), c.ep_length),
+            recent_success=recent_success, recent_return=recent_return,
+            finished=c.finished | (c.episodes + n_done >= cfg.episodes),
+        )
+        return new, metrics
+
+    # -- one compiled chunk -------------------------------------------------------------------------------
+    def chunk(self, c: Carry) -> tuple[Carry, dict]:
+        """`chunk_steps` vector steps in one scan → (carry, metrics aggregated over the chunk)."""
+        c, m = jax.lax.scan(lambda carry, _: self.step(carry), c, None, length=self.config.chunk_steps)
+        n_upd = jnp.maximum(jnp.sum(m["updated"]), 1)
+        steps = jnp.maximum(jnp.sum(m["live_steps"]), 1) * self.config.num_envs
+        out = {k: jnp.sum(m[k]) for k in ("episodes_done", "successes", "collision_leader", "collision_follower",
+                                            "collision_robots", "timeouts", "return_sum", "length_sum", "updated",
+                                            "live_steps")}
+        for k in ("loss", "q_mean", "td_abs", "grad_norm"):
+            out[k] = jnp.sum(m[k]) / n_upd
+        out["q_abs_max"] = jnp.max(m["q_abs_max"])
+        out["grad_norm_max"] = jnp.max(m["grad_norm"])
+        out["is_weight_min"] = jnp.min(jnp.where(m["updated"] > 0, m["is_weight_min"], 1.0))
+        for k in REWARD_TERMS:
+            out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
+        st = cur.stage(self.config.curriculum, c.episodes)
+        seen = jnp.minimum(c.episodes, self.config.success_window)
+        out.update(
+            episodes=c.episodes, env_steps=c.env_steps, updates=c.train.updates, phase=st.phase,
+            gap_width=st.gap_width, door_width=st.door_width, strength=st.strength,
+            epsilon=self.epsilon(c.episodes), beta=self.beta(c.episodes),
+            success_window=jnp.sum(c.recent_success) / jnp.maximum(seen, 1),
+            return_window=jnp.sum(c.recent_return) / jnp.maximum(seen, 1),
+            finished=c.finished,
+        )
+        return c, out
+
+
+def make_train(config: TrainConfig):
+    """`train(key) -> Carry`: a pure function that trains one seed to its episode budget.
+
+    `jax.jit(jax.vmap(train))(keys)` trains several seeds in one program; the host loop in
+    `lfjax.experiment` runs the same `Learner.chunk` with checkpoints in between.
+    """
+    learner = Learner(config)
+
+    def train(key: jax.Array) -> Carry:
+        carry = learner.init(key)
+        return jax.lax.while_loop(lambda c: ~c.finished, lambda c: learner.chunk(c)[0], carry)
+
+    return train

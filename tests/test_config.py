@@ -1,0 +1,90 @@
+"""Config loading and validation: every error names its field, before anything is compiled."""
+
+import glob
+
+import pytest
+
+from lfjax.config import TrainConfig, config_diff, from_dict, load_config, to_dict
+from lfjax.experiment import parse_seeds
+
+VARIANTS = ["full", "no_dueling", "no_per", "no_stacking", "no_golden_ratio", "no_layernorm", "no_curriculum",
+            "full_goal_target", "vanilla_dqn"]
+
+
+def test_every_config_file_loads():
+    files = sorted(glob.glob("configs/*.yaml"))
+    names = {load_config(f).name for f in files}
+    assert set(VARIANTS) <= names
+
+
+def test_variants_differ_from_paper_only_where_named():
+    paper = to_dict(load_config("configs/paper.yaml"))
+    expect = {
+        "full": set(),
+        "no_dueling": {"agent.dueling"},
+        "no_per": {"replay.prioritized"},
+        "no_stacking": {"frame_stack"},
+        "no_golden_ratio": {"env.action_table"},
+        "no_layernorm": {"agent.layer_norm"},
+        "no_curriculum": {"curriculum.enabled"},
+        "full_goal_target": {"env.target_mode"},
+        "vanilla_dqn": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update", "replay.prioritized"},
+    }
+    for name, fields in expect.items():
+        diff = config_diff(paper, to_dict(load_config(f"configs/{name}.yaml")))
+        changed = {d.split(":")[0] for d in diff} - {"name"}
+        assert changed == fields, (name, changed)
+
+
+def test_round_trip():
+    cfg = load_config("configs/paper.yaml")
+    assert from_dict(to_dict(cfg)) == cfg
+
+
+@pytest.mark.parametrize(
+    "data, field",
+    [
+        ({"agent": {"lr": -1e-3}}, "agent.lr"),
+        ({"replay": {"batch_size": 200, "capacity": 100}}, "replay.batch_size"),
+        ({"agent": {"tau": 0.0}}, "agent.tau"),
+        ({"agent": {"tau": 1.5}}, "agent.tau"),
+        ({"exploration": {"eps_start": 0.1, "eps_end": 0.5}}, "exploration.eps_end"),
+        ({"episodes": 0}, "episodes"),
+        ({"episodes": -5}, "episodes"),
+        ({"frame_stack": 0}, "frame_stack"),
+        ({"agent": {"gamma": 1.5}}, "agent.gamma"),
+        ({"agent": {"target_update": "sometimes"}}, "agent.target_update"),
+        ({"env": {"tau_delay": -1}}, "tau_delay"),
+        ({"env": {"num_beams": 0}}, "num_beams"),
+        ({"env": {"action_table": "fibonacci"}}, "action_table"),
+        ({"curriculum": {"phase1_end": 10, "phase2_end": 5}}, "phase2_end"),
+        ({"bogus": 1}, "bogus"),
+        ({"agent": {"duelling": True}}, "agent.duelling"),
+    ],
+)
+def test_bad_values_name_the_field(data, field):
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        from_dict(data)
+
+
+def test_unknown_variant_file_is_a_clear_error():
+    with pytest.raises(ValueError, match="does not exist"):
+        load_config("configs/no_such_variant.yaml")
+
+
+@pytest.mark.parametrize("text, seeds", [("0..4", [0, 1, 2, 3, 4]), ("0,2,5", [0, 2, 5]), ("3", [3]), ("2..2", [2])])
+def test_seed_ranges(text, seeds):
+    assert parse_seeds(text) == seeds
+
+
+@pytest.mark.parametrize("text", ["4..0", "0..", "-1", "0,0", "1,x", "", "..3", "0..-1"])
+def test_malformed_seed_ranges(text):
+    with pytest.raises(ValueError, match="seed"):
+        parse_seeds(text)
+
+
+def test_defaults_are_the_paper_numbers():
+    c = TrainConfig()
+    assert (c.agent.lr, c.agent.tau, c.agent.gamma, c.replay.capacity, c.replay.batch_size) == (5e-4, 0.005, 0.99, 100_000, 128)
+    assert (c.replay.alpha, c.replay.beta_start, c.replay.beta_end) == (0.6, 0.4, 1.0)
+    assert (c.num_envs, c.frame_stack, c.episodes) == (12, 3, 40_000)
