@@ -278,7 +278,7 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, con
             wall_s: float, env_steps: int) -> None:
     """Write each seed's final policy file and a summary."""
     for i, s in enumerate(seeds):
-        params = jax.tree_util.tree_map(lambda x: x[i], carry.train.params)
+        params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
         save_policy(out_dir / f"seed{s}" / POLICY_FILE, params, learner.network, config.frame_stack, config.env,
                     extra={"variant": config.name, "seed": s})
         summary = {

@@ -117,9 +117,9 @@ def test_sigkill_and_sigterm_then_resume_match_uninterrupted_run(tmp_path):
                                  "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
         log = out / "seed0" / "log.jsonl"
         if sig == signal.SIGKILL:  # between chunks: right after the second checkpoint is committed
-            assert _wait_for(lambda: len(_checkpoints(out)) >= 1 and _checkpoints(out)[-1] >= 2)
+            assert _wait_for(lambda out=out: len(_checkpoints(out)) >= 1 and _checkpoints(out)[-1] >= 2)
         else:  # mid-chunk: as soon as the first chunk is logged, the next one is running
-            assert _wait_for(lambda: log.is_file() and log.read_text().count("\n") >= 1)
+            assert _wait_for(lambda log=log: log.is_file() and log.read_text().count("\n") >= 1)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
         if sig == signal.SIGTERM:

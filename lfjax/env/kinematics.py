@@ -5,8 +5,6 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-OMEGA_EPS = 1e-4  # rad/s; below it the arc formula loses precision, so the midpoint rule is used
-
 
 def wrap_angle(a: jax.Array) -> jax.Array:
     """Angle wrapped to [−π, π)."""
@@ -14,14 +12,13 @@ def wrap_angle(a: jax.Array) -> jax.Array:
 
 
 def unicycle_step(pose: jax.Array, v: jax.Array, omega: jax.Array, dt: float) -> jax.Array:
-    """Advance pose (x, y, θ) [3] by constant (v, ω) for dt along the exact arc → [3] (θ wrapped)."""
+    """Advance pose (x, y, θ) [3] by constant (v, ω) for dt along the exact arc → [3] (θ wrapped).
+
+    Written in chord form: the arc's chord has length v·dt·sinc(ω·dt/2) and direction θ + ω·dt/2, which is
+    the exact arc for every ω and, unlike v/ω·(sin θ' − sin θ), does not cancel catastrophically in float32
+    for small |ω| (at ω = 0 it is the straight line)."""
     x, y, theta = pose[0], pose[1], pose[2]
-    theta_new = theta + omega * dt
-    straight = jnp.abs(omega) < OMEGA_EPS
-    safe_omega = jnp.where(straight, 1.0, omega)
-    arc_x = v / safe_omega * (jnp.sin(theta_new) - jnp.sin(theta))
-    arc_y = -v / safe_omega * (jnp.cos(theta_new) - jnp.cos(theta))
-    mid = theta + omega * dt / 2
-    dx = jnp.where(straight, v * dt * jnp.cos(mid), arc_x)
-    dy = jnp.where(straight, v * dt * jnp.sin(mid), arc_y)
-    return jnp.stack([x + dx, y + dy, wrap_angle(theta_new)])
+    half = omega * dt / 2
+    chord = v * dt * jnp.sinc(half / jnp.pi)  # jnp.sinc(x) = sin(πx) / (πx)
+    mid = theta + half
+    return jnp.stack([x + chord * jnp.cos(mid), y + chord * jnp.sin(mid), wrap_angle(theta + omega * dt)])

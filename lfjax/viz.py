@@ -1,0 +1,418 @@
+"""Drawing helpers for the leader–follower world (matplotlib), shared by `scripts/render_phases.py`,
+`scripts/rollout.py` and `notebooks/01_environment_tour.py`.
+
+    traj = rollout(LeaderFollowerEnv(), WaypointController(), params)   # one jitted episode → numpy
+    fig, ax = plt.subplots()
+    draw_world(ax, params)                      # walls, gap / door widths, goal
+    draw_trajectory(ax, traj)                   # dashed leader path, dotted follower path
+    draw_scene(ax, traj, 0, params, config)     # robots, heading arrows, LiDAR rays, virtual target, d_coll
+
+Nothing here is traced except the rollout; everything else takes concrete arrays. The module does not pick
+a matplotlib backend: scripts choose `Agg` before importing pyplot, notebooks use their inline backend.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.patches import Arc, Circle, Polygon
+
+from lfjax.env import geometry as geo
+from lfjax.env.curriculum import CurriculumConfig, sample_episode_params, stage
+from lfjax.env.env import OBS_DIM, OUTCOMES, EnvConfig, EnvState, LeaderFollowerEnv
+from lfjax.env.lidar import beam_offsets
+
+COLORS = {
+    "wall": "#222222",
+    "leader": "#1f77b4",
+    "follower": "#ff7f0e",
+    "goal": "#2ca02c",
+    "beam": "#d62728",
+    "d_coll": "#8b0000",
+    "target": "#9467bd",
+    "dim": "#555555",
+}
+
+# Fig. 2: the three curriculum phases, drawn at these global episode counts (phase 1, mid phase 2, phase 3).
+PHASE_EPISODES = (0, 20_000, 35_000)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Rollouts (jitted) → numpy trajectories
+
+
+@dataclasses.dataclass
+class Trajectory:
+    """One episode as numpy arrays over T + 1 states (the reset state first, the final state last)."""
+
+    leader: np.ndarray  # [T+1, 3] (x, y, θ)
+    follower: np.ndarray  # [T+1, 3]
+    target: np.ndarray  # [T+1, 2] the follower's virtual target (d_des behind the delayed leader pose)
+    ranges: np.ndarray  # [T+1, num_beams] LiDAR ranges in metres
+    lidar_min: np.ndarray  # [T+1]
+    follower_clearance: np.ndarray  # [T+1] follower centre to the nearest wall
+    actions: np.ndarray  # [T] action indices taken
+    outcome: str  # one of OUTCOMES ("running" if the step budget ran out before the episode ended)
+    steps: int  # T
+    dt: float
+    final_goal_distance: float
+
+    @property
+    def time(self) -> float:
+        return self.steps * self.dt
+
+
+def virtual_target(state: EnvState, d_des: float) -> jax.Array:
+    """The point [2] the follower chases on its next step: `d_des` behind the leader pose of `tau_delay`
+    steps ago (the oldest entry of the delay ring buffer, which `push_and_read` reads next)."""
+    length = state.delay_buffer.shape[0]
+    delayed = state.delay_buffer[(state.delay_head + 1) % length]
+    return delayed[:2] - d_des * jnp.stack([jnp.cos(delayed[2]), jnp.sin(delayed[2])])
+
+
+def controller_policy(controller: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
+    """Wrap a privileged batch controller (`act_with_state(obs, env_state, params, key) -> [B]`) or a
+    single-frame learned policy (`act(obs) -> [B]`) as a one-env policy `(state, params, t, key) -> []`."""
+    add = lambda tree: jax.tree_util.tree_map(lambda x: jnp.asarray(x)[None], tree)  # noqa: E731
+    if hasattr(controller, "act_with_state"):
+        return lambda s, p, t, k: controller.act_with_state(s.obs[None], add(s), add(p), k)[0]
+    if int(getattr(controller, "frame_stack", 1)) != 1:
+        raise ValueError("viz rollouts feed single frames: use a controller with frame_stack == 1")
+    return lambda s, p, t, k: controller.act(s.obs[None])[0]
+
+
+def action_sequence_policy(actions: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
+    """A policy that plays a fixed sequence of action indices (the last one repeats after the end)."""
+    seq = jnp.asarray(actions, jnp.int32)
+    return lambda s, p, t, k: seq[jnp.minimum(t, seq.shape[0] - 1)]
+
+
+def make_rollout(env: LeaderFollowerEnv, policy: Any, num_steps: int | None = None) -> Callable[..., Trajectory]:
+    """A jitted single-episode rollout `fn(params, key=None) -> Trajectory`. `policy` is a controller (see
+    `controller_policy`) or a function `(state, params, t, key) -> action`. The scan runs `num_steps`
+    (default: the env's episode limit) steps and freezes the state once the episode has ended; the
+    returned arrays are cut at the end of the episode. Compiled once, reused for every geometry."""
+    cfg = env.config
+    n = cfg.max_steps if num_steps is None else int(num_steps)
+    act = policy if not (hasattr(policy, "act_with_state") or hasattr(policy, "act")) else controller_policy(policy)
+
+    def record(s: EnvState) -> dict[str, jax.Array]:
+        return {
+            "leader": s.leader, "follower": s.follower, "target": virtual_target(s, cfg.d_des),
+            "ranges": s.obs[OBS_DIM:] * cfg.max_range, "lidar_min": s.info["lidar_min"],
+            "follower_clearance": s.info["follower_clearance"],
+            "outcome": s.info["outcome"], "goal_distance": s.info["goal_distance"],
+        }
+
+    @jax.jit
+    def run(params: geo.EnvParams, key: jax.Array) -> tuple[dict[str, jax.Array], dict[str, jax.Array]]:
+        params = geo.as_arrays(params)
+        s0 = env.reset(key, params)
+
+        def body(carry, t):
+            s, done, k = carry
+            k, k_act, k_env = jax.random.split(k, 3)
+            a = act(s, params, t, k_act)
+            s1 = env.step(k_env, s, a, params)
+            s1 = jax.tree_util.tree_map(lambda old, new: jnp.where(done, old, new), s, s1)
+            done1 = done | s1.terminated | s1.truncated
+            return (s1, done1, k), (record(s1) | {"action": a, "done": done1})
+
+        _, out = jax.lax.scan(body, (s0, jnp.zeros((), bool), key), jnp.arange(n))
+        return record(s0), out
+
+    def fn(params: geo.EnvParams, key: jax.Array | None = None) -> Trajectory:
+        key = jax.random.PRNGKey(0) if key is None else key
+        first, out = jax.device_get(run(params, key))
+        done = np.asarray(out["done"])
+        steps = int(np.argmax(done)) + 1 if done.any() else n
+        cat = lambda name: np.concatenate([np.asarray(first[name])[None], np.asarray(out[name])[:steps]])  # noqa: E731
+        outcome = int(out["outcome"][steps - 1])
+        return Trajectory(
+            leader=cat("leader"), follower=cat("follower"), target=cat("target"), ranges=cat("ranges"),
+            lidar_min=cat("lidar_min"), follower_clearance=cat("follower_clearance"),
+            actions=np.asarray(out["action"][:steps]), outcome=OUTCOMES[outcome],
+            steps=steps, dt=cfg.dt, final_goal_distance=float(out["goal_distance"][steps - 1]),
+        )
+
+    return fn
+
+
+def rollout(env: LeaderFollowerEnv, policy: Any, params: geo.EnvParams, key: jax.Array | None = None,
+            num_steps: int | None = None) -> Trajectory:
+    """One episode of `policy` on `params` (compiles each call; keep `make_rollout`'s function to reuse it)."""
+    return make_rollout(env, policy, num_steps)(params, key)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Geometry
+
+
+def param_floats(params: geo.EnvParams) -> dict[str, float]:
+    """An unbatched `EnvParams` as plain floats."""
+    return {k: float(np.asarray(v)) for k, v in dataclasses.asdict(params).items()}
+
+
+def world_segments(params: geo.EnvParams) -> np.ndarray:
+    """The wall segments as a numpy array [7, 2, 2] of ((x0, y0), (x1, y1))."""
+    return np.asarray(geo.wall_segments(params)).reshape(-1, 2, 2)
+
+
+def setup_axes(ax: Axes, *, margin: float = 0.3, ticks: bool = True) -> None:
+    """Equal aspect, the world plus the goal outside the door in view."""
+    ax.set_xlim(-margin, geo.WORLD_SIZE + geo.GOAL_OFFSET + 0.45)
+    ax.set_ylim(-margin, geo.WORLD_SIZE + margin)
+    ax.set_aspect("equal")
+    if ticks:
+        ax.set_xticks(range(0, 9, 2))
+        ax.set_yticks(range(0, 9, 2))
+        ax.tick_params(labelsize=7, length=2)
+    else:
+        ax.set_xticks([])
+        ax.set_yticks([])
+
+
+def _dimension(ax: Axes, p0: tuple[float, float], p1: tuple[float, float], color: str, lw: float = 1.0) -> None:
+    ax.annotate("", xy=p1, xytext=p0, zorder=4, annotation_clip=True,
+                arrowprops={"arrowstyle": "<|-|>", "color": color, "lw": lw, "shrinkA": 0, "shrinkB": 0,
+                            "mutation_scale": 7})
+
+
+def draw_world(ax: Axes, params: geo.EnvParams, *, annotate: bool = True, wall_lw: float = 4.0,
+               goal_radius: float = 0.30, fontsize: float = 7.5, ticks: bool = True) -> None:
+    """Walls as thick lines, the gap and door widths (dimension arrows + labels), the goal and its radius."""
+    p = param_floats(params)
+    ax.add_collection(LineCollection(world_segments(params), colors=COLORS["wall"], linewidths=wall_lw,
+                                     capstyle="projecting", zorder=3))
+    goal = (geo.WORLD_SIZE + geo.GOAL_OFFSET, p["door_y"])
+    ax.add_patch(Circle(goal, goal_radius, fc=COLORS["goal"], ec="none", alpha=0.2, zorder=2))
+    ax.plot(*goal, marker="*", ms=11, color=COLORS["goal"], mec="k", mew=0.5, zorder=6, ls="none")
+    if annotate:
+        box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85}
+        lo, hi = p["gap_x"] - p["gap_width"] / 2, p["gap_x"] + p["gap_width"] / 2
+        y = p["wall_y"]
+        _dimension(ax, (lo, y), (hi, y), COLORS["dim"])
+        # Right of the gap, just above the wall: clear of the path that climbs through the gap centre.
+        gx, ha = (hi + 0.12, "left") if hi < geo.WORLD_SIZE - 2.0 else (lo - 0.12, "right")
+        ax.text(gx, y + 0.12, f"gap {p['gap_width']:.2f} m", fontsize=fontsize, ha=ha, va="bottom",
+                color=COLORS["dim"], bbox=box, zorder=7, clip_on=True)
+        dlo, dhi = p["door_y"] - p["door_width"] / 2, p["door_y"] + p["door_width"] / 2
+        _dimension(ax, (geo.WORLD_SIZE, dlo), (geo.WORLD_SIZE, dhi), COLORS["dim"])
+        ax.text(geo.WORLD_SIZE - 0.12, dlo - 0.1, f"door {p['door_width']:.2f} m", fontsize=fontsize,
+                ha="right", va="top", color=COLORS["dim"], bbox=box, zorder=7, clip_on=True)
+        ax.text(goal[0], goal[1] + 0.32, "goal", fontsize=fontsize, ha="center", va="bottom",
+                color=COLORS["goal"], zorder=7, clip_on=True)
+    setup_axes(ax, ticks=ticks)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Robots, LiDAR, trajectories
+
+
+def arrow_polygon(pose: np.ndarray, length: float, width: float) -> np.ndarray:
+    """A heading arrow from the pose's centre: shaft + head as a closed polygon [7, 2]."""
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    head_l, head_w, shaft_w = 0.4 * length, width, 0.35 * width
+    pts = np.array([
+        [0.0, shaft_w / 2], [length - head_l, shaft_w / 2], [length - head_l, head_w / 2], [length, 0.0],
+        [length - head_l, -head_w / 2], [length - head_l, -shaft_w / 2], [0.0, -shaft_w / 2],
+    ])
+    c, s = math.cos(th), math.sin(th)
+    return pts @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+
+class RobotArtist:
+    """A disc of `radius`, a heading arrow and a label; `update(pose)` moves it (for animations).
+
+    The label sits outside the disc, back-left of the heading (`label_inside=True`: in the disc's rear half),
+    clear of the forward LiDAR fan and of a marker drawn at the disc's centre."""
+
+    def __init__(self, ax: Axes, pose: np.ndarray, radius: float, color: str, label: str, *,
+                 fontsize: float = 9.0, zorder: int = 8, label_inside: bool = False):
+        self.radius = radius
+        self.label_inside = label_inside
+        self.disc = Circle(tuple(pose[:2]), radius, fc=color, ec="k", lw=0.8, alpha=0.9, zorder=zorder)
+        ax.add_patch(self.disc)
+        self.arrow = Polygon(arrow_polygon(pose, 1.9 * radius, 0.55 * radius), closed=True, fc="k", ec="none",
+                             zorder=zorder + 1)
+        ax.add_patch(self.arrow)
+        self.text = ax.text(0, 0, label, fontsize=fontsize, fontweight="bold", ha="center", va="center",
+                            color="white" if label_inside else color, zorder=zorder + 2, clip_on=True,
+                            bbox=None if label_inside else {"boxstyle": "square,pad=0.05", "fc": "white",
+                                                            "ec": "none", "alpha": 0.75})
+        self.update(pose)
+
+    def update(self, pose: np.ndarray) -> list[Any]:
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        self.disc.set_center((x, y))
+        self.arrow.set_xy(arrow_polygon(pose, 1.9 * self.radius, 0.55 * self.radius))
+        if self.label_inside:
+            dist, ang = 0.45 * self.radius, th + math.pi
+        else:
+            dist, ang = 1.75 * self.radius, th + 0.75 * math.pi
+        self.text.set_position((x + dist * math.cos(ang), y + dist * math.sin(ang)))
+        return [self.disc, self.arrow, self.text]
+
+
+def beam_segments(pose: np.ndarray, ranges: np.ndarray, fov: float) -> np.ndarray:
+    """LiDAR rays from the pose to their hit (or max-range) points → [N, 2, 2]."""
+    offsets = np.asarray(beam_offsets(len(ranges), fov), np.float64)
+    ang = float(pose[2]) + offsets
+    start = np.broadcast_to(np.asarray(pose[:2], np.float64), (len(ranges), 2))
+    end = start + np.asarray(ranges, np.float64)[:, None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+    return np.stack([start, end], 1)
+
+
+class LidarArtist:
+    """The beams as rays, hits (range < max_range) as dots; `update(pose, ranges)` for animations."""
+
+    def __init__(self, ax: Axes, pose: np.ndarray, ranges: np.ndarray, fov: float, max_range: float, *,
+                 color: str = COLORS["beam"], lw: float = 0.7, alpha: float = 0.6, zorder: int = 5):
+        self.fov, self.max_range = fov, max_range
+        self.rays = LineCollection(np.zeros((len(ranges), 2, 2)), colors=color, linewidths=lw, alpha=alpha,
+                                   zorder=zorder)
+        ax.add_collection(self.rays)
+        (self.hits,) = ax.plot([], [], ls="none", marker="o", ms=2.0, color=color, zorder=zorder)
+        self.update(pose, ranges)
+
+    def update(self, pose: np.ndarray, ranges: np.ndarray) -> list[Any]:
+        segs = beam_segments(pose, ranges, self.fov)
+        self.rays.set_segments(segs)
+        hit = np.asarray(ranges) < self.max_range - 1e-4
+        self.hits.set_data(segs[hit, 1, 0], segs[hit, 1, 1])
+        return [self.rays, self.hits]
+
+
+def draw_d_coll(ax: Axes, pose: np.ndarray, d_coll: float, fov: float, *, color: str = COLORS["d_coll"],
+                label: bool = True, fontsize: float = 7.0) -> Arc:
+    """The collision margin: a dashed arc of radius d_coll over the LiDAR field of view."""
+    th = math.degrees(float(pose[2]))
+    half = math.degrees(fov / 2)
+    arc = Arc(tuple(pose[:2]), 2 * d_coll, 2 * d_coll, theta1=th - half, theta2=th + half, color=color, lw=1.6,
+              ls=(0, (2, 1.2)), zorder=9)
+    ax.add_patch(arc)
+    if label:
+        # Beside the arc's right end (the −60° beam), pointing at it.
+        ang = float(pose[2]) - fov / 2
+        tip = (pose[0] + d_coll * math.cos(ang), pose[1] + d_coll * math.sin(ang))
+        ax.annotate(f"$d_{{coll}}$ = {d_coll:.2f} m", xy=tip, xytext=(tip[0] + 0.55, tip[1] - 0.05),
+                    fontsize=fontsize, color=color, va="center", ha="left", zorder=10,
+                    arrowprops={"arrowstyle": "-", "color": color, "lw": 0.6, "shrinkA": 1, "shrinkB": 1})
+    return arc
+
+
+def draw_trajectory(ax: Axes, traj: Trajectory, *, follower: bool = True, lw: float = 1.4,
+                    leader_label: str | None = "leader path (waypoint)",
+                    follower_label: str | None = "follower path") -> None:
+    """The leader's path dashed, the follower's dotted."""
+    ax.plot(traj.leader[:, 0], traj.leader[:, 1], ls=(0, (4, 2)), lw=lw, color=COLORS["leader"], zorder=4,
+            label=leader_label)
+    if follower:
+        ax.plot(traj.follower[:, 0], traj.follower[:, 1], ls=(0, (1, 1.5)), lw=lw, color=COLORS["follower"],
+                zorder=4, label=follower_label)
+
+
+def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config: EnvConfig, *,
+               lidar: bool = True, d_coll: bool = True, target: bool = True, d_des: bool = False,
+               fontsize: float = 7.0) -> dict[str, Any]:
+    """Leader (L) and follower (F) at step `t` of `traj`, the LiDAR rays, the d_coll arc and the virtual
+    target; `d_des` adds a dimension line between the robots. Returns the artists (for animations)."""
+    out: dict[str, Any] = {}
+    lp, fp = traj.leader[t], traj.follower[t]
+    if lidar:
+        out["lidar"] = LidarArtist(ax, lp, traj.ranges[t], config.fov, config.max_range)
+    if d_coll:
+        out["d_coll"] = draw_d_coll(ax, lp, param_floats(params)["d_coll"], config.fov, fontsize=fontsize)
+    out["leader"] = RobotArtist(ax, lp, config.body_radius, COLORS["leader"], "L")
+    out["follower"] = RobotArtist(ax, fp, config.body_radius, COLORS["follower"], "F")
+    if target:
+        (out["target"],) = ax.plot(*traj.target[t], marker="x", ms=6, mew=1.6, color=COLORS["target"], zorder=12,
+                                   ls="none", label="follower's virtual target")
+    if d_des:
+        # Right of the robots (the labels are on their left), a dimension line L ↔ F.
+        nx, ny = math.sin(lp[2]), -math.cos(lp[2])
+        off = 1.7 * config.body_radius
+        a = (lp[0] + off * nx, lp[1] + off * ny)
+        b = (fp[0] + off * nx, fp[1] + off * ny)
+        _dimension(ax, b, a, COLORS["dim"], lw=0.8)
+        mid = ((a[0] + b[0]) / 2 + 0.12 * nx, (a[1] + b[1]) / 2 + 0.12 * ny)
+        dist = float(np.hypot(*(lp[:2] - fp[:2])))
+        ax.text(*mid, f"$d_{{des}}$ = {config.d_des:.2f} m" if abs(dist - config.d_des) < 1e-3 else f"{dist:.2f} m",
+                fontsize=fontsize, color=COLORS["dim"], ha="right" if nx < 0 else "left", va="center",
+                rotation=0, zorder=10)
+    return out
+
+
+# --------------------------------------------------------------------------------------------------------
+# Fig. 2: the three curriculum phases
+
+
+def phase_params(key: jax.Array, cfg: CurriculumConfig | None = None,
+                 episodes: tuple[int, ...] = PHASE_EPISODES) -> list[tuple[int, Any, geo.EnvParams]]:
+    """(episode, stage, geometry) per phase: `sample_episode_params` under `stage(cfg, episode)`, one key each."""
+    cfg = CurriculumConfig() if cfg is None else cfg
+    keys = jax.random.split(key, len(episodes))
+    out = []
+    for k, ep in zip(keys, episodes, strict=True):
+        st = stage(cfg, ep)
+        out.append((ep, st, sample_episode_params(k, st)))
+    return out
+
+
+def phase_title(episode: int, st: Any) -> str:
+    phase, strength = int(st.phase), float(st.strength)
+    rand = {1: "no randomisation", 3: "full randomisation"}.get(phase, f"randomisation λ = {strength:.2f}")
+    return f"Phase {phase} (episode {episode:,}): {rand}"
+
+
+def plot_phases(key: jax.Array | None = None, *, controller: Any = None, config: EnvConfig | None = None,
+                cfg: CurriculumConfig | None = None, episodes: tuple[int, ...] = PHASE_EPISODES,
+                figsize: tuple[float, float] = (13.5, 5.0),
+                run: Callable[..., Trajectory] | None = None) -> tuple[Any, list[dict[str, Any]]]:
+    """The paper's Fig. 2: a 1×N panel of the world in each curriculum phase, with the waypoint controller's
+    leader path per panel. `run` (a `make_rollout` function over `config`) reuses an already compiled
+    rollout. Returns (figure, per-panel summaries)."""
+    import matplotlib.pyplot as plt  # here, so importing lfjax.viz never selects a backend
+
+    from lfjax.baselines.waypoint import WaypointController
+
+    key = jax.random.PRNGKey(2) if key is None else key
+    config = EnvConfig() if config is None else config
+    controller = WaypointController() if controller is None else controller
+    if run is None:
+        run = make_rollout(LeaderFollowerEnv(config), controller)
+    panels = phase_params(key, cfg, episodes)
+    fig, axes = plt.subplots(1, len(panels), figsize=figsize, squeeze=False)
+    summaries = []
+    for ax, (ep, st, params) in zip(axes[0], panels, strict=True):
+        traj = run(params)
+        draw_world(ax, params)
+        draw_trajectory(ax, traj)
+        draw_scene(ax, traj, 0, params, config, d_des=True)
+        ax.set_title(phase_title(ep, st), fontsize=9)
+        p = param_floats(params)
+        result = (f"waypoint controller: {traj.outcome.replace('_', ' ')} in {traj.time:.1f} s\n"
+                  f"min LiDAR on the way {traj.lidar_min[1:].min():.2f} m")
+        ax.text(0.3, 7.7, result, fontsize=7, va="top", ha="left", color=COLORS["leader"],
+                bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.8", "alpha": 0.9}, zorder=11)
+        summaries.append({"episode": ep, "phase": int(st.phase), "strength": float(st.strength), **p,
+                          "outcome": traj.outcome, "time": traj.time, "lidar_min": float(traj.lidar_min[1:].min())})
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles += [plt.Line2D([], [], color=COLORS["beam"], lw=0.8, marker="o", ms=2.5, label="LiDAR rays (21, ±60°)"),
+                plt.Line2D([], [], color=COLORS["d_coll"], lw=1.6, ls=(0, (2, 1.2)), label="$d_{coll}$ margin"),
+                plt.Line2D([], [], color=COLORS["goal"], marker="*", ms=9, mec="k", mew=0.5, ls="none", label="goal")]
+    labels = [h.get_label() for h in handles]
+    fig.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
+    fig.suptitle("Leader (L) and follower (F) at the start pose; F trails at $d_{des}$ = 0.90 m "
+                 "behind the leader's pose of $\\tau$ = 4 steps ago", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 0.97))
+    return fig, summaries

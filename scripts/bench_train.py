@@ -1,0 +1,162 @@
+#!/usr/bin/env python
+"""Benchmark the learner: compile time, bare DDQN update, fused vector step, PER overhead, env-steps/s for
+1 and 5 vmapped seeds, and an extrapolation to the paper's 40k episodes. Prints and writes JSON.
+
+    python scripts/bench_train.py [--out results/bench_train.json] [--config configs/paper.yaml]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+from lfjax.agent.dqn import dqn_loss, update_target
+from lfjax.config import load_config
+from lfjax.train import Learner
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _best(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def _filled(learner: Learner, seeds: int, warm_chunks: int = 2):
+    """A carry (vmapped over `seeds`) whose replay is past warm-up, so every step does an update."""
+    keys = jnp.stack([jax.random.PRNGKey(s) for s in range(seeds)])
+    carry = jax.jit(jax.vmap(learner.init))(keys)
+    chunk = jax.jit(jax.vmap(learner.chunk))
+    t = time.perf_counter()
+    compiled = chunk.lower(carry).compile()
+    compile_s = time.perf_counter() - t
+    for _ in range(warm_chunks):
+        carry, _ = compiled(carry)
+    return carry, compiled, compile_s
+
+
+def bench_fused(config, seeds: int, repeats: int) -> tuple[float, float]:
+    """(ms per vector step, compile seconds) of the whole fused training step."""
+    learner = Learner(config)
+    carry, compiled, compile_s = _filled(learner, seeds)
+    holder = {"c": carry}
+
+    def run():
+        holder["c"], m = compiled(holder["c"])
+        return m
+
+    return 1e3 * _best(run, repeats) / config.chunk_steps, compile_s
+
+
+def bench_bare_update(config, repeats: int, steps: int) -> float:
+    """ms per bare DDQN update (sample-free: a fixed batch of 128; loss, grads, Adam, soft target)."""
+    learner = Learner(config)
+    carry, compiled, _ = _filled(learner, 1, warm_chunks=1)
+    c = jax.tree_util.tree_map(lambda x: x[0], carry)
+    _, batch, w = learner.replay.sample(c.replay, jax.random.PRNGKey(0), config.replay.batch_size, 0.4)
+    a = config.agent
+
+    def one(ts, _):
+        (loss, aux), grads = jax.value_and_grad(dqn_loss, has_aux=True)(
+            ts.params, ts.target_params, batch, w, learner.network.apply, a.gamma, a.double_q, a.huber_delta)
+        upd, opt = learner.optimizer.update(grads, ts.opt_state, ts.params)
+        import optax
+
+        ts = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt, updates=ts.updates + 1)
+        return update_target(ts, a.target_update, a.tau, a.hard_update_every), loss
+
+    run_scan = jax.jit(lambda ts: jax.lax.scan(one, ts, None, length=steps))
+    jax.block_until_ready(run_scan(c.train))
+    return 1e3 * _best(lambda: run_scan(c.train), repeats) / steps
+
+
+def bench_sample(config, prioritized: bool, repeats: int, steps: int) -> float:
+    """ms per replay sample (+ priority update for PER) of a full-size buffer."""
+    from dataclasses import replace
+
+    cfg = replace(config, replay=replace(config.replay, prioritized=prioritized))
+    learner = Learner(cfg)
+    rb = learner.replay
+    state = rb.init()
+    state = state.replace(size=jnp.int32(cfg.replay.capacity),
+                          priority=jax.random.uniform(jax.random.PRNGKey(0), (cfg.replay.capacity,)) + 0.01)
+
+    def one(s, k):
+        idx, batch, w = rb.sample(s, k, cfg.replay.batch_size, 0.5)
+        s = rb.update_priorities(s, idx, jnp.abs(batch.reward) + w)
+        return s, jnp.sum(batch.obs[:, 0])
+
+    run_scan = jax.jit(lambda s, key: jax.lax.scan(one, s, jax.random.split(key, steps)))
+    jax.block_until_ready(run_scan(state, jax.random.PRNGKey(1)))
+    return 1e3 * _best(lambda: run_scan(state, jax.random.PRNGKey(1)), repeats) / steps
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
+    ap.add_argument("--out", default=str(ROOT / "results" / "bench_train.json"))
+    ap.add_argument("--chunk-steps", type=int, default=200, help="vector steps per timed chunk")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+
+    config = load_config(args.config, {"chunk_steps": args.chunk_steps})
+    from dataclasses import replace
+
+    uniform = replace(config, replay=replace(config.replay, prioritized=False))
+    fused_ms, compile_s = bench_fused(config, 1, args.repeats)
+    fused_uniform_ms, _ = bench_fused(uniform, 1, args.repeats)
+    fused5_ms, compile5_s = bench_fused(config, 5, args.repeats)
+    bare_ms = bench_bare_update(config, args.repeats, args.chunk_steps)
+    per_ms = bench_sample(config, True, args.repeats, args.chunk_steps)
+    uni_ms = bench_sample(config, False, args.repeats, args.chunk_steps)
+
+    e = config.num_envs
+    sps1 = e / (fused_ms / 1e3)
+    sps5 = 5 * e / (fused5_ms / 1e3)
+    # 40k episodes at L steps each take 40k·L env steps = 40k·L/num_envs vector steps.
+    minutes = {f"L{L}": round(config.episodes * L / e * fused_ms / 1e3 / 60, 1) for L in (150, 190, 500)}
+    minutes5 = {f"L{L}": round(config.episodes * L / e * fused5_ms / 1e3 / 60, 1) for L in (150, 190, 500)}
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    except Exception:  # noqa: BLE001
+        commit = "unknown"
+    out = {
+        "compile_s": round(compile_s, 2),
+        "compile_s_5seeds": round(compile5_s, 2),
+        "bare_update_ms": round(bare_ms, 3),
+        "fused_step_ms": round(fused_ms, 3),
+        "fused_over_bare": round(fused_ms / bare_ms, 3),
+        "fused_step_ms_uniform_replay": round(fused_uniform_ms, 3),
+        "per_overhead": round(fused_ms / fused_uniform_ms - 1, 3),
+        "per_sample_update_ms": round(per_ms, 3),
+        "uniform_sample_ms": round(uni_ms, 3),
+        "env_steps_per_s_1seed": round(sps1),
+        "env_steps_per_s_5seeds": round(sps5),
+        "fused_step_ms_5seeds": round(fused5_ms, 3),
+        "minutes_per_seed_40k_episodes": minutes,
+        "minutes_for_5_vmapped_seeds_40k_episodes": minutes5,
+        "extrapolation": "40k episodes × L env steps / 12 envs vector steps × fused_step_ms; L = mean episode "
+                         "length in env steps (190 ≈ a successful Hard episode, 500 = every episode times out)",
+        "config": args.config, "chunk_steps": args.chunk_steps, "repeats": args.repeats,
+        "jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
+        "platform": platform.platform(), "git_commit": commit, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    print(json.dumps(out, indent=1))
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,258 @@
+#!/usr/bin/env python
+"""Regenerate every table and figure of the reproduction from committed files only.
+
+Inputs: results/runs/<variant>/seed<k>/{policy.msgpack, log.jsonl} (trained policies, params only) and the
+baseline controllers. Outputs: results/table2.json, results/table2.md, results/figures/{fig3_success.png,
+learning_curves.png}. Every policy is re-evaluated with the fixed evaluation key (cached per policy file
+hash in results/eval_cache/, so a rerun with unchanged policies is fast).
+
+    python scripts/make_figures.py [--episodes 500] [--variants full,no_per]
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results"
+GEOMETRIES = ("easy", "medium", "hard", "generalization")
+ORDER = ["full", "no_dueling", "no_per", "no_stacking", "no_golden_ratio", "vanilla_dqn", "no_layernorm",
+         "no_curriculum", "full_goal_target"]
+CONTROLLERS = ("waypoint", "apf", "random")
+# The paper's own numbers (Table 2, Hard; §5.2), shown beside ours for comparison — never used as ours.
+PAPER = {
+    "full": {"success": 100.0, "collision": 0.0, "time": "22.6 ± 0.5", "final": "0.25 ± 0.02", "generalization": 74.0},
+    "no_dueling": {"success": 71.2, "collision": 28.8, "time": "30.1 ± 0.8", "final": "0.60 ± 0.54"},
+    "no_per": {"success": 100.0, "collision": 0.0, "time": "23.8 ± 0.7", "final": "0.26 ± 0.03"},
+    "no_stacking": {"success": 0.0, "collision": 100.0, "time": "–", "final": "7.58 ± 0.14"},
+    "no_golden_ratio": {"success": 0.0, "collision": 100.0, "time": "–", "final": "5.63 ± 0.23"},
+    "vanilla_dqn": {"easy": 68.0, "global": 34.0},
+    "apf": {"success": 0.0},
+}
+
+
+def bootstrap_ci(values: list[float], n: int = 10_000, seed: int = 0) -> list[float] | None:
+    """95% percentile bootstrap interval of the mean across seeds."""
+    v = np.asarray([x for x in values if x is not None], float)
+    if v.size == 0:
+        return None
+    if v.size == 1:
+        return [float(v[0]), float(v[0])]
+    rng = np.random.default_rng(seed)
+    means = rng.choice(v, size=(n, v.size), replace=True).mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def _file_hash(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def evaluate_cached(name: str, make_policy, cache_key: str, episodes: int) -> dict:
+    import lfjax
+
+    cache = RESULTS / "eval_cache" / f"{name}_{cache_key}_{episodes}.json"
+    if cache.is_file():
+        return json.loads(cache.read_text())
+    policy = make_policy()
+    out = {g: lfjax.evaluate(policy, g, num_episodes=episodes) for g in GEOMETRIES}
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    cache.write_text(json.dumps(out, indent=1))
+    return out
+
+
+def aggregate(per_seed: dict[str, dict]) -> dict:
+    """Mean and bootstrap interval across seeds of every numeric metric, per geometry."""
+    agg = {}
+    for g in GEOMETRIES:
+        rows = [m[g] for m in per_seed.values()]
+        out = {"seeds": len(rows), "episodes_per_seed": rows[0]["num_episodes"]}
+        for k in ("success_rate", "collision_rate", "timeout_rate", "collision_leader_rate",
+                  "collision_follower_rate", "collision_robots_rate", "time_to_goal_mean", "final_distance_mean"):
+            vals = [r[k] for r in rows if r[k] is not None]
+            out[k] = float(np.mean(vals)) if vals else None
+            out[k + "_ci95_seeds"] = bootstrap_ci(vals)
+        agg[g] = out
+    agg["global_success_rate"] = float(np.mean([agg[g]["success_rate"] for g in GEOMETRIES]))
+    return agg
+
+
+def read_log(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def plateau_episode(log: list[dict], frac: float = 0.95) -> int | None:
+    """First episode count at which the running return reaches `frac` of its final plateau (mean of the last
+    10% of chunks), measured from the initial return."""
+    ret = np.array([r["return_window"] for r in log], float)
+    eps = np.array([r["episodes"] for r in log])
+    if ret.size < 10:
+        return None
+    final = ret[-max(ret.size // 10, 1):].mean()
+    start = ret[0]
+    level = start + frac * (final - start)
+    hit = np.flatnonzero(ret >= level) if final >= start else np.flatnonzero(ret <= level)
+    return int(eps[hit[0]]) if hit.size else None
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episodes", type=int, default=500)
+    ap.add_argument("--variants", default=None, help="comma-separated subset (default: every results/runs/*)")
+    args = ap.parse_args()
+
+    import lfjax
+    from lfjax.baselines import APFController, RandomPolicy, WaypointController
+
+    runs = RESULTS / "runs"
+    variants = [v for v in ORDER if (runs / v).is_dir()] + sorted(
+        p.name for p in runs.glob("*") if p.is_dir() and p.name not in ORDER) if runs.is_dir() else []
+    if args.variants:
+        variants = [v for v in variants if v in args.variants.split(",")]
+    table = {"variants": {}, "controllers": {}, "paper": PAPER, "episodes": args.episodes,
+             "command": f"python scripts/make_figures.py --episodes {args.episodes}",
+             "git_commit": subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                          cwd=ROOT).stdout.strip(),
+             "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    logs = {}
+    for v in variants:
+        per_seed = {}
+        for seed_dir in sorted((runs / v).glob("seed*")):
+            pf = seed_dir / "policy.msgpack"
+            if not pf.is_file():
+                continue
+            per_seed[seed_dir.name] = evaluate_cached(f"{v}_{seed_dir.name}", lambda p=seed_dir: lfjax.load_policy(p),
+                                                      _file_hash(pf), args.episodes)
+            if (seed_dir / "log.jsonl").is_file():
+                logs.setdefault(v, {})[seed_dir.name] = read_log(seed_dir / "log.jsonl")
+        if per_seed:
+            table["variants"][v] = {"per_seed": per_seed, "aggregate": aggregate(per_seed)}
+    for c, make in (("waypoint", WaypointController), ("apf", APFController), ("random", RandomPolicy)):
+        table["controllers"][c] = evaluate_cached(c, make, "controller", args.episodes)
+    # The PER claim: episodes to the reward plateau, with and without PER.
+    per_claim = {}
+    for v in ("full", "no_per"):
+        if v in logs:
+            per_claim[v] = {s: plateau_episode(lg) for s, lg in logs[v].items()}
+    table["per_plateau_episodes"] = per_claim
+
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "table2.json").write_text(json.dumps(table, indent=1) + "\n")
+    (RESULTS / "table2.md").write_text(render_markdown(table))
+    draw_figures(table, logs)
+    print((RESULTS / "table2.md").read_text())
+
+
+def _pct(x, ci=None) -> str:
+    if x is None:
+        return "–"
+    s = f"{100 * x:.1f}"
+    if ci:
+        s += f" [{100 * ci[0]:.0f}, {100 * ci[1]:.0f}]"
+    return s
+
+
+def render_markdown(table: dict) -> str:
+    lines = ["# Table 2, reproduced", "",
+             f"Generated by `{table['command']}` at commit `{table['git_commit'][:10]}` on {table['date']}. "
+             f"{table['episodes']} greedy episodes per seed and geometry, fixed evaluation key, d_coll = 0.50. "
+             "Ours: mean across seeds [95% bootstrap interval across seeds]. Paper: as printed.", "",
+             "## Hard (the paper's Table 2)", "",
+             "| variant | seeds | ours: success % | ours: collision % | ours: time s | ours: final m "
+             "| paper: success % | paper: collision % | paper: time s | paper: final m |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for v, d in table["variants"].items():
+        a = d["aggregate"]["hard"]
+        p = table["paper"].get(v, {})
+        t = "–" if a["time_to_goal_mean"] is None else f"{a['time_to_goal_mean']:.1f}"
+        lines.append(f"| {v} | {a['seeds']} | {_pct(a['success_rate'], a['success_rate_ci95_seeds'])} | "
+                     f"{_pct(a['collision_rate'], a['collision_rate_ci95_seeds'])} | {t} | "
+                     f"{a['final_distance_mean']:.2f} | {p.get('success', '–')} | {p.get('collision', '–')} | "
+                     f"{p.get('time', '–')} | {p.get('final', '–')} |")
+    for c, m in table["controllers"].items():
+        h = m["hard"]
+        t = "–" if h["time_to_goal_mean"] is None else f"{h['time_to_goal_mean']:.1f} ± {h['time_to_goal_std']:.1f}"
+        lines.append(f"| {c} (controller) | – | {_pct(h['success_rate'], h['success_ci95'])} | "
+                     f"{_pct(h['collision_rate'], h['collision_ci95'])} | {t} | {h['final_distance_mean']:.2f} | "
+                     f"{table['paper'].get(c, {}).get('success', '–')} | – | – | – |")
+    lines += ["", "## Success % per geometry (Fig. 3)", "",
+              "| variant | easy | medium | hard | generalization | global |", "|---|---|---|---|---|---|"]
+    for v, d in table["variants"].items():
+        a = d["aggregate"]
+        lines.append(f"| {v} | " + " | ".join(_pct(a[g]["success_rate"], a[g]["success_rate_ci95_seeds"])
+                                             for g in GEOMETRIES) + f" | {_pct(a['global_success_rate'])} |")
+    for c, m in table["controllers"].items():
+        lines.append(f"| {c} (controller) | " + " | ".join(_pct(m[g]["success_rate"], m[g]["success_ci95"])
+                                                           for g in GEOMETRIES)
+                     + f" | {_pct(np.mean([m[g]['success_rate'] for g in GEOMETRIES]))} |")
+    lines += ["", "Paper: Full generalization 74%; vanilla DQN 68% Easy, ≈34% global; APF 0% on passage configs.", ""]
+    if table.get("per_plateau_episodes"):
+        lines += ["## PER: episodes to 95% of the final return plateau", ""]
+        for v, d in table["per_plateau_episodes"].items():
+            lines.append(f"- {v}: " + ", ".join(f"{s}: {e}" for s, e in d.items()))
+        lines.append("")
+    return "\n".join(lines)
+
+
+def draw_figures(table: dict, logs: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs = RESULTS / "figures"
+    figs.mkdir(parents=True, exist_ok=True)
+    names = list(table["variants"]) + [f"{c} (ctrl)" for c in table["controllers"]]
+    fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(names)), 3.6))
+    width = 0.8 / len(GEOMETRIES)
+    for j, g in enumerate(GEOMETRIES):
+        means, lo, hi = [], [], []
+        for d in table["variants"].values():
+            a = d["aggregate"][g]
+            ci = a["success_rate_ci95_seeds"] or [a["success_rate"]] * 2
+            means.append(a["success_rate"])
+            lo.append(a["success_rate"] - ci[0])
+            hi.append(ci[1] - a["success_rate"])
+        for m in table["controllers"].values():
+            means.append(m[g]["success_rate"])
+            lo.append(m[g]["success_rate"] - m[g]["success_ci95"][0])
+            hi.append(m[g]["success_ci95"][1] - m[g]["success_rate"])
+        x = np.arange(len(names)) + (j - 1.5) * width
+        ax.bar(x, 100 * np.array(means), width, yerr=100 * np.array([lo, hi]), capsize=2, label=g)
+    ax.set_xticks(np.arange(len(names)), names, rotation=30, ha="right")
+    ax.set_ylabel("success %")
+    ax.set_ylim(0, 105)
+    ax.legend(ncol=4, fontsize=8)
+    ax.set_title("Success per evaluation configuration (bars: mean over seeds; whiskers: 95% interval)")
+    fig.tight_layout()
+    fig.savefig(figs / "fig3_success.png", dpi=110)
+    plt.close(fig)
+
+    if logs:
+        fig, axes = plt.subplots(1, 2, figsize=(12, 3.8))
+        for v, seeds in logs.items():
+            grid = np.linspace(0, max(max(r["episodes"] for r in lg) for lg in seeds.values()), 200)
+            for ax, key in zip(axes, ("success_window", "return_window")):
+                ys = np.array([np.interp(grid, [r["episodes"] for r in lg], [r[key] for r in lg])
+                               for lg in seeds.values()])
+                line, = ax.plot(grid, ys.mean(0), label=f"{v} ({len(seeds)} seeds)")
+                ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
+        for ax, lab in zip(axes, ("success (last 100 episodes)", "return (last 100 episodes)")):
+            for b in (10_000, 30_000):
+                ax.axvline(b, color="k", lw=0.8, ls=":")
+            ax.set(xlabel="episodes", ylabel=lab)
+        axes[0].legend(fontsize=7)
+        fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: curriculum phase boundaries")
+        fig.tight_layout()
+        fig.savefig(figs / "learning_curves.png", dpi=110)
+        plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+#!/usr/bin/env python
+"""Animate one episode of the privileged waypoint controller as a GIF.
+
+    python scripts/rollout.py                                   # Hard geometry → docs/figures/waypoint_hard.gif
+    python scripts/rollout.py --geometry generalization --seed 4 --out /tmp/gen.gif
+
+The geometry is drawn the way the evaluator draws it (`lfjax.evaluate.episode_distribution`): a named fixed
+geometry with the SPEC §8 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for
+`generalization` a full-strength randomised Hard geometry. The episode runs to success, collision or the
+time limit; every `--every`-th step becomes a frame (leader, follower, virtual target, LiDAR rays, trails).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+ROOT = Path(__file__).resolve().parents[1]
+GEOMETRIES = ("easy", "medium", "hard", "generalization")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--geometry", default="hard", choices=GEOMETRIES)
+    ap.add_argument("--seed", type=int, default=0, help="PRNG seed of the geometry / start-jitter sample")
+    ap.add_argument("--out", default=None, help="output GIF (default: docs/figures/waypoint_<geometry>.gif)")
+    ap.add_argument("--every", type=int, default=2, help="one frame every N env steps (default 2)")
+    ap.add_argument("--fps", type=float, default=10.0)
+    ap.add_argument("--dpi", type=int, default=80)
+    ap.add_argument("--hold", type=float, default=1.5, help="seconds to hold the last frame")
+    args = ap.parse_args(argv)
+    if args.every < 1:
+        ap.error(f"--every must be an int in [1, inf), got {args.every}")
+    if args.fps <= 0:
+        ap.error(f"--fps must be in (0, inf), got {args.fps}")
+
+    import jax
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from lfjax.baselines.waypoint import WaypointController
+    from lfjax.env.env import EnvConfig, LeaderFollowerEnv
+    from lfjax.evaluate import episode_distribution
+    from lfjax.viz import COLORS, draw_scene, draw_world, make_rollout, param_floats
+
+    t0 = time.perf_counter()
+    config = EnvConfig()
+    params = episode_distribution(args.geometry).sample(jax.random.PRNGKey(args.seed))
+    traj = make_rollout(LeaderFollowerEnv(config), WaypointController())(params)
+    t_sim = time.perf_counter() - t0
+    p = param_floats(params)
+    print(f"{args.geometry} (seed {args.seed}): gap {p['gap_width']:.2f} at x={p['gap_x']:.2f}, "
+          f"wall y={p['wall_y']:.2f}, door {p['door_width']:.2f} at y={p['door_y']:.2f}, d_coll {p['d_coll']:.2f}, "
+          f"start ({p['start_x']:.3f}, {p['start_y']:.3f}, {p['start_theta']:.3f})")
+    print(f"outcome: {traj.outcome} after {traj.steps} steps ({traj.time:.1f} s simulated), "
+          f"min LiDAR {traj.lidar_min[1:].min():.3f} m, min follower-wall clearance "
+          f"{traj.follower_clearance.min():.3f} m, min leader-follower distance "
+          f"{np.hypot(*(traj.leader[:, :2] - traj.follower[:, :2]).T).min():.3f} m, "
+          f"final goal distance {traj.final_goal_distance:.3f} m")
+
+    fig, ax = plt.subplots(figsize=(4.6, 4.3))
+    draw_world(ax, params, fontsize=6.5, ticks=False)
+    (trail_l,) = ax.plot([], [], ls=(0, (4, 2)), lw=1.2, color=COLORS["leader"], zorder=4)
+    (trail_f,) = ax.plot([], [], ls=(0, (1, 1.5)), lw=1.2, color=COLORS["follower"], zorder=4)
+    art = draw_scene(ax, traj, 0, params, config, d_coll=False, fontsize=6.5)
+    clock = ax.text(0.25, 7.75, "", fontsize=7, va="top", ha="left", family="monospace", zorder=12,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.8", "alpha": 0.9})
+    ax.set_title(f"Waypoint controller, {args.geometry} geometry (seed {args.seed})", fontsize=8)
+    fig.tight_layout(pad=0.3)
+
+    frames = list(range(0, traj.steps + 1, args.every))
+    if frames[-1] != traj.steps:
+        frames.append(traj.steps)
+    frames += [traj.steps] * int(round(args.hold * args.fps))
+
+    def draw(t: int) -> list:
+        trail_l.set_data(traj.leader[: t + 1, 0], traj.leader[: t + 1, 1])
+        trail_f.set_data(traj.follower[: t + 1, 0], traj.follower[: t + 1, 1])
+        artists = art["leader"].update(traj.leader[t]) + art["follower"].update(traj.follower[t])
+        artists += art["lidar"].update(traj.leader[t], traj.ranges[t])
+        art["target"].set_data([traj.target[t, 0]], [traj.target[t, 1]])
+        status = traj.outcome.replace("_", " ") if t == traj.steps else "running"
+        clock.set_text(f"t = {t * traj.dt:4.1f} s  step {t:3d}\nmin LiDAR {traj.lidar_min[t]:.2f} m\n{status}")
+        return [*artists, trail_l, trail_f, art["target"], clock]
+
+    out = Path(args.out) if args.out else ROOT / "docs" / "figures" / f"waypoint_{args.geometry}.gif"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    anim.save(out, writer=PillowWriter(fps=args.fps), dpi=args.dpi)
+    plt.close(fig)
+    size_kb = out.stat().st_size / 1024
+    n_unique = len(np.unique(frames))
+    print(f"wrote {out}: {len(frames)} frames ({n_unique} distinct, every {args.every} steps, {args.fps:g} fps), "
+          f"{size_kb:.0f} KB; rollout {t_sim:.1f} s, total {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

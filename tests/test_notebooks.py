@@ -1,0 +1,31 @@
+"""Every notebook executes top to bottom with small settings (the .ipynb is what Colab users open)."""
+
+import os
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = {"LFJAX_TOUR_EPISODES": "8", "LFJAX_QUICKSTART_EPISODES": "40", "LFJAX_QUICKSTART_EVAL": "8",
+         "LFJAX_TABLE2_EPISODES": "8"}
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_executes(path, monkeypatch):
+    for k, v in SMALL.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}).execute()
+    assert not any(o.get("output_type") == "error" for c in nb.cells for o in c.get("outputs", []))
+
+
+def test_notebooks_are_paired_and_stripped():
+    for nb_path in NOTEBOOKS:
+        assert nb_path.with_suffix(".py").is_file(), nb_path
+        nb = nbformat.read(nb_path, as_version=4)
+        assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), f"{nb_path} has outputs"
+    assert os.path.exists(ROOT / "notebooks" / "01_environment_tour.ipynb")
