@@ -102,10 +102,13 @@ def plateau_episode(log: list[dict], frac: float = 0.95) -> int | None:
 
 
 def main() -> None:
+    global RESULTS
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episodes", type=int, default=500)
     ap.add_argument("--variants", default=None, help="comma-separated subset (default: every results/runs/*)")
+    ap.add_argument("--results", default=str(ROOT / "results"), help="results directory (default: results/)")
     args = ap.parse_args()
+    RESULTS = Path(args.results)
 
     import lfjax
     from lfjax.baselines import APFController, RandomPolicy, WaypointController
@@ -116,7 +119,8 @@ def main() -> None:
     if args.variants:
         variants = [v for v in variants if v in args.variants.split(",")]
     table = {"variants": {}, "controllers": {}, "paper": PAPER, "episodes": args.episodes,
-             "command": f"python scripts/make_figures.py --episodes {args.episodes}",
+             "command": f"python scripts/make_figures.py --episodes {args.episodes}"
+                        + (f" --results {args.results}" if Path(args.results) != ROOT / "results" else ""),
              "git_commit": subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                                           cwd=ROOT).stdout.strip(),
              "date": time.strftime("%Y-%m-%d %H:%M:%S")}
@@ -224,7 +228,8 @@ def draw_figures(table: dict, logs: dict) -> None:
             lo.append(m[g]["success_rate"] - m[g]["success_ci95"][0])
             hi.append(m[g]["success_ci95"][1] - m[g]["success_rate"])
         x = np.arange(len(names)) + (j - 1.5) * width
-        ax.bar(x, 100 * np.array(means), width, yerr=100 * np.array([lo, hi]), capsize=2, label=g)
+        yerr = np.clip(100 * np.array([lo, hi]), 0.0, None)  # a rounding-level negative would be rejected
+        ax.bar(x, 100 * np.array(means), width, yerr=yerr, capsize=2, label=g)
     ax.set_xticks(np.arange(len(names)), names, rotation=30, ha="right")
     ax.set_ylabel("success %")
     ax.set_ylim(0, 105)

@@ -1,0 +1,51 @@
+"""The reproduction scripts run end to end on a tiny trained run."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lfjax.config import load_config
+from lfjax.experiment import run_experiment
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def tiny_results(tmp_path_factory):
+    res = tmp_path_factory.mktemp("results")
+    run = res / "runs" / "full"
+    run_experiment(load_config(ROOT / "configs" / "smoke.yaml", {"episodes": 12}), [0, 1], run, progress=False)
+    shutil.rmtree(run / "checkpoints")
+    return res
+
+
+def _py(*args):
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=600, cwd=ROOT)
+
+
+def test_evaluate_script_on_a_run(tiny_results):
+    out = tiny_results / "eval.json"
+    r = _py("scripts/evaluate.py", "--run", str(tiny_results / "runs" / "full"), "--geometry", "hard",
+            "--episodes", "4", "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    data = json.loads(out.read_text())
+    assert set(data["results"]) == {"seed0", "seed1"} and data["results"]["seed0"]["hard"]["num_episodes"] == 4
+    bad = _py("scripts/evaluate.py", "--controller", "oracle")
+    assert bad.returncode == 2 and "--controller" in bad.stderr
+
+
+def test_make_figures_regenerates_tables_and_figures(tiny_results):
+    r = _py("scripts/make_figures.py", "--episodes", "4", "--results", str(tiny_results))
+    assert r.returncode == 0, r.stderr[-2000:]
+    table = json.loads((tiny_results / "table2.json").read_text())
+    agg = table["variants"]["full"]["aggregate"]
+    assert agg["hard"]["seeds"] == 2 and agg["hard"]["episodes_per_seed"] == 4
+    assert set(table["controllers"]) == {"waypoint", "apf", "random"}
+    assert table["controllers"]["waypoint"]["hard"]["success_rate"] == 1.0
+    assert "| full | 2 |" in (tiny_results / "table2.md").read_text()
+    assert (tiny_results / "figures" / "fig3_success.png").is_file()
+    assert (tiny_results / "figures" / "learning_curves.png").is_file()
