@@ -38,12 +38,8 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 
 def episode_distribution(params: geo.EnvParams | str) -> geo.GeometryDistribution:
-    """The per-episode geometry distribution of an evaluation setting."""
-    if isinstance(params, str):
-        base = geo.eval_params("hard" if params == "generalization" else params)
-        return geo.GeometryDistribution(base, 1.0 if params == "generalization" else 0.0)
-    geo.validate_params(params)
-    return geo.GeometryDistribution(geo.as_arrays(params), 0.0)
+    """The per-episode geometry distribution of an evaluation setting (a name or a fixed `EnvParams`)."""
+    return geo.as_distribution(params)
 
 
 def _action_table_name(policy: Any) -> str:

@@ -194,3 +194,37 @@ class GeometryDistribution:
 
     def sample(self, key: jax.Array) -> EnvParams:
         return sample_geometry(key, self.base, self.strength)
+
+
+GeometrySpec = str | EnvParams | GeometryDistribution | None  # what `as_distribution` accepts
+
+
+def as_distribution(geometry: GeometrySpec) -> GeometryDistribution:
+    """The per-episode geometry distribution named by `geometry`:
+
+    - `None` (default) or `"hard"`: the Hard evaluation geometry (gap 2.0, door 1.0, d_coll 0.50) with the
+      start jitter only (strength 0);
+    - `"easy"` / `"medium"`: those evaluation geometries, start jitter only;
+    - `"generalization"`: Hard widths under full randomisation (strength 1), a fresh geometry every episode;
+    - an `EnvParams`: that (validated) geometry with the start jitter;
+    - a `GeometryDistribution`: used as it is.
+    """
+    if geometry is None:
+        geometry = "hard"
+    if isinstance(geometry, GeometryDistribution):
+        return _dist(geometry.base, geometry.strength)
+    if isinstance(geometry, str):
+        if geometry == "generalization":
+            return _dist(eval_params("hard"), 1.0)
+        return _dist(eval_params(geometry), 0.0)
+    if isinstance(geometry, EnvParams):
+        return _dist(validate_params(geometry), 0.0)
+    raise ValueError(
+        "geometry must be None, a name in "
+        f"{sorted(EVAL_WIDTHS)}, an EnvParams or a GeometryDistribution, got {type(geometry).__name__}"
+    )
+
+
+def _dist(base: EnvParams, strength) -> GeometryDistribution:
+    # float32 arrays throughout, so every distribution traces to the same compiled program
+    return GeometryDistribution(as_arrays(base), jnp.asarray(strength, jnp.float32))

@@ -14,7 +14,7 @@ _EXPORTS = {
     "BraxLeaderFollower": "lfjax.env.adapters.brax_env",
     "BraxPipelineState": "lfjax.env.adapters.brax_env",
     "LeaderFollowerGymEnv": "lfjax.env.adapters.gymnasium_env",
-    "as_distribution": "lfjax.env.adapters._common",
+    "as_distribution": "lfjax.env.geometry",
 }
 
 __all__ = sorted(_EXPORTS)

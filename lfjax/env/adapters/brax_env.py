@@ -36,7 +36,6 @@ from brax.envs import base as brax_base
 from flax import struct
 
 from lfjax.env import geometry as geo
-from lfjax.env.adapters._common import GeometrySpec, as_distribution
 from lfjax.env.env import (
     COLLISION_FOLLOWER,
     COLLISION_LEADER,
@@ -46,6 +45,7 @@ from lfjax.env.env import (
     EnvConfig,
     LeaderFollowerEnv,
 )
+from lfjax.env.geometry import GeometrySpec, as_distribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack, FrameStackState
 

@@ -34,8 +34,8 @@ import numpy as np
 from gymnasium import spaces
 
 from lfjax.env import geometry as geo
-from lfjax.env.adapters._common import GeometrySpec, as_distribution
 from lfjax.env.env import OBS_DIM, OUTCOMES, EnvConfig, LeaderFollowerEnv
+from lfjax.env.geometry import GeometrySpec, as_distribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack
 
