@@ -1,0 +1,102 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Table 2 and Fig. 3 from the committed results
+#
+# Everything here is read from files in `results/` (no training): the reproduction table written by
+# `python scripts/make_figures.py` (`results/table2.json`, once the trained runs are committed), the
+# controller evaluations (`results/eval_*_all.json`), and one committed policy, re-evaluated live to show
+# that a number in the table can be regenerated from its policy file. `N_EPISODES` sets the size of the
+# live re-evaluation (the table itself uses 500).
+
+# %%
+# On Colab only: install the package (elsewhere it is expected to be installed already, e.g. `pip install -e .`).
+import subprocess
+import sys
+
+LFJAX_PIP = "git+https://github.com/<org>/lfjax"  # the repository to install from on Colab
+if "google.colab" in sys.modules:
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", LFJAX_PIP], check=True)
+
+# %%
+# ruff: noqa: E402
+import json
+import os
+from pathlib import Path
+
+import jax
+import matplotlib.pyplot as plt
+import numpy as np
+
+import lfjax
+
+N_EPISODES = int(os.environ.get("LFJAX_TABLE2_EPISODES", "100"))
+_here = Path.cwd()
+ROOT = next((p for p in (_here, _here.parent) if (p / "results").is_dir()), _here)
+RESULTS = ROOT / "results"
+GEOMETRIES = ("easy", "medium", "hard", "generalization")
+
+# %% [markdown]
+# ## The table (trained variants, when committed) and the controllers
+
+# %%
+rows = {}
+table_path = RESULTS / "table2.json"
+if table_path.is_file():
+    table = json.loads(table_path.read_text())
+    for v, d in table["variants"].items():
+        rows[v] = {g: d["aggregate"][g]["success_rate"] for g in GEOMETRIES}
+    print("table2.json:", table["command"], "at", table["git_commit"][:10])
+else:
+    print("results/table2.json is not committed yet: showing the controller evaluations only")
+for path in sorted(RESULTS.glob("eval_*_all.json")):
+    data = json.loads(path.read_text())
+    for name, per_geometry in data["results"].items():
+        rows.setdefault(name, {g: per_geometry[g]["success_rate"] for g in GEOMETRIES})
+quick = RESULTS / "quick" / "eval_all.json"
+if quick.is_file():
+    rows["quick (README default)"] = {g: json.loads(quick.read_text())["results"]["seed0"][g]["success_rate"]
+                                      for g in GEOMETRIES}
+print(f"{'policy':<28}" + "".join(f"{g:>16}" for g in GEOMETRIES))
+for name, r in rows.items():
+    print(f"{name:<28}" + "".join(f"{100 * r[g]:>15.1f}%" for g in GEOMETRIES))
+
+# %% [markdown]
+# ## Fig. 3: success per evaluation configuration
+
+# %%
+fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(rows)), 3.4))
+width = 0.8 / len(GEOMETRIES)
+for j, g in enumerate(GEOMETRIES):
+    ax.bar(np.arange(len(rows)) + (j - 1.5) * width, [100 * r[g] for r in rows.values()], width, label=g)
+ax.set_xticks(np.arange(len(rows)), list(rows), rotation=25, ha="right")
+ax.set(ylabel="success %", ylim=(0, 105))
+ax.legend(ncol=4, fontsize=8)
+fig.tight_layout()
+
+# %% [markdown]
+# ## Re-evaluate one committed policy live
+
+# %%
+policy_dir = next((p for p in sorted((RESULTS / "runs").glob("*/seed0")) if (p / "policy.msgpack").is_file()),
+                  RESULTS / "quick")
+policy = lfjax.load_policy(policy_dir)
+print("policy:", policy_dir.relative_to(ROOT), "| frame_stack", policy.frame_stack, "|", policy.action_table)
+for g in ("easy", "hard"):
+    m = lfjax.evaluate(policy, g, num_episodes=N_EPISODES, key=jax.random.PRNGKey(0))
+    lo, hi = m["success_ci95"]
+    print(f"{g:6s} success {100 * m['success_rate']:5.1f}% (95% CI {100 * lo:.0f}–{100 * hi:.0f}%, "
+          f"{m['num_episodes']} episodes)")
