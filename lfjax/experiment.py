@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import shutil
 import signal
 import subprocess
 import time
@@ -290,9 +289,4 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, con
         (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))
 
 
-def remove_checkpoints(out_dir: str | Path) -> None:
-    """Delete a run's (large) checkpoints, keeping logs and policies."""
-    shutil.rmtree(Path(out_dir) / CHECKPOINT_DIR, ignore_errors=True)
-
-
-__all__ = ["RunResult", "TrainingDiverged", "params_hash", "parse_seeds", "remove_checkpoints", "run_experiment"]
+__all__ = ["RunResult", "TrainingDiverged", "params_hash", "parse_seeds", "run_experiment"]

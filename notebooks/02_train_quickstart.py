@@ -23,10 +23,12 @@
 
 # %%
 # On Colab only: install the package (elsewhere it is expected to be installed already, e.g. `pip install -e .`).
+import os
 import subprocess
 import sys
 
-LFJAX_PIP = "git+https://github.com/<org>/lfjax"  # the repository to install from on Colab
+# The repository to install from on Colab: set LFJAX_PIP (e.g. `%env LFJAX_PIP=git+https://github.com/you/lfjax`).
+LFJAX_PIP = os.environ.get("LFJAX_PIP", "git+https://github.com/<org>/lfjax")
 if "google.colab" in sys.modules:
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", LFJAX_PIP], check=True)
 
