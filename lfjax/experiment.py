@@ -7,9 +7,11 @@ chunk, save, and exit cleanly; a SIGKILL loses at most the chunks since the last
 replays nothing: the restored carry goes into the same compiled program, so a resumed run ends
 bit-identical to an uninterrupted one on the same machine.
 
-Canonical execution shape: the vmapped program over the run's seed list. A seed trained alone and the same
-seed inside `--seed 0..4` agree closely but not bitwise (vmap changes XLA's fusion); reproduce a figure
-with the seed list it was made with.
+Canonical execution shape: the run's seed list. Several seeds run as one vmapped program; a single seed runs
+the unbatched program (no vmap: a [1, ...] batch makes XLA's CPU matmuls ≈1.5× slower and turns the warm-up
+and finished gates from skipped branches into selects). A seed trained alone and the same seed inside
+`--seed 0..4` agree closely but not bitwise (vmap changes XLA's fusion); reproduce a figure with the seed list
+it was made with.
 """
 
 from __future__ import annotations
@@ -174,6 +176,19 @@ def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:
             log.write_text("".join(ln + "\n" for ln in keep))
 
 
+def over_seeds(fn, num_seeds: int):
+    """`fn` (one seed's pytree → pytree) lifted to a leading [S] seed axis: `vmap` for several seeds, the
+    unbatched `fn` between a free squeeze and expand for one (checkpoints and logs keep the [1, ...] axis)."""
+    if num_seeds > 1:
+        return jax.vmap(fn)
+
+    def one(x):
+        out = fn(jax.tree_util.tree_map(lambda a: a[0], x))
+        return jax.tree_util.tree_map(lambda a: a[None], out)
+
+    return one
+
+
 def run_experiment(
     config: TrainConfig,
     seeds: list[int],
@@ -183,14 +198,14 @@ def run_experiment(
     max_chunks: int | None = None,
     command: str | None = None,
 ) -> RunResult:
-    """Train `seeds` (vmapped, one program) under `config` into `out_dir`. `max_chunks` stops early (tests)."""
+    """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`. `max_chunks` stops early (tests)."""
     out_dir = Path(out_dir)
     prepare_out_dir(out_dir, config, seeds, resume)
     learner = Learner(config)
     sharding = seed_mesh(len(seeds))
     keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
-    init = jax.jit(jax.vmap(learner.init), out_shardings=sharding)
-    chunk_fn = jax.jit(jax.vmap(learner.chunk), in_shardings=(sharding,), out_shardings=sharding,
+    init = jax.jit(over_seeds(learner.init, len(seeds)), out_shardings=sharding)
+    chunk_fn = jax.jit(over_seeds(learner.chunk, len(seeds)), in_shardings=(sharding,), out_shardings=sharding,
                        donate_argnums=0)
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -289,4 +304,4 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, con
         (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))
 
 
-__all__ = ["RunResult", "TrainingDiverged", "params_hash", "parse_seeds", "run_experiment"]
+__all__ = ["RunResult", "TrainingDiverged", "over_seeds", "params_hash", "parse_seeds", "run_experiment"]

@@ -106,23 +106,36 @@ class Learner:
     # -- one gradient update ------------------------------------------------------------------------------
     def update(self, ts: TrainState, replay: ReplayState, key: jax.Array, beta: jax.Array, apply: jax.Array
                ) -> tuple[TrainState, ReplayState, dict]:
-        """Sample, DDQN step, priorities, target. `apply` [] bool gates the whole update (warm-up, finished)."""
+        """Sample, DDQN step, priorities, target. `apply` [] bool gates the whole update (warm-up, finished).
+
+        The gate is a `lax.cond`: a single seed skips the work outright; under `vmap` over seeds JAX turns it
+        into a select of the two branches (the same values, so both execution shapes share this code)."""
         a = self.config.agent
-        idx, batch, weights = self.replay.sample(replay, key, self.config.replay.batch_size, beta)
-        grad_fn = jax.value_and_grad(dqn_loss, has_aux=True)
-        (loss, aux), grads = grad_fn(ts.params, ts.target_params, batch, weights, self.network.apply,
-                                     a.gamma, a.double_q, a.huber_delta)
-        grad_norm = optax.global_norm(grads)
-        upd, opt_state = self.optimizer.update(grads, ts.opt_state, ts.params)
-        new = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt_state, updates=ts.updates + 1)
-        new = update_target(new, a.target_update, a.tau, a.hard_update_every)
-        ts = jax.tree_util.tree_map(lambda n, o: jnp.where(apply, n, o), new, ts)
-        # Out-of-range slots are dropped by the scatter, so a gated update writes nothing (no buffer copy).
-        masked_idx = jnp.where(apply, idx, self.replay.capacity)
-        replay = self.replay.update_priorities(replay, masked_idx, jnp.abs(aux["td"]))
-        metrics = {"loss": loss, "q_mean": aux["q_mean"], "q_abs_max": aux["q_abs_max"],
-                   "td_abs": jnp.mean(jnp.abs(aux["td"])), "grad_norm": grad_norm, "is_weight_min": jnp.min(weights)}
-        return ts, replay, jax.tree_util.tree_map(lambda m: jnp.where(apply, m, 0.0), metrics)
+        b = self.config.replay.batch_size
+
+        def learn(ts: TrainState) -> tuple[TrainState, jax.Array, jax.Array, dict]:
+            idx, batch, weights = self.replay.sample(replay, key, b, beta)
+            grad_fn = jax.value_and_grad(dqn_loss, has_aux=True)
+            (loss, aux), grads = grad_fn(ts.params, ts.target_params, batch, weights, self.network.apply,
+                                         a.gamma, a.double_q, a.huber_delta)
+            upd, opt_state = self.optimizer.update(grads, ts.opt_state, ts.params)
+            new = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt_state, updates=ts.updates + 1)
+            new = update_target(new, a.target_update, a.tau, a.hard_update_every)
+            metrics = {"loss": loss, "q_mean": aux["q_mean"], "q_abs_max": aux["q_abs_max"],
+                       "td_abs": jnp.mean(jnp.abs(aux["td"])), "grad_norm": optax.global_norm(grads),
+                       "is_weight_min": jnp.min(weights)}
+            return new, idx, jnp.abs(aux["td"]), metrics
+
+        def skip(ts: TrainState) -> tuple[TrainState, jax.Array, jax.Array, dict]:
+            zero = jnp.zeros((), jnp.float32)
+            metrics = dict.fromkeys(("loss", "q_mean", "q_abs_max", "td_abs", "grad_norm", "is_weight_min"), zero)
+            # Slot `capacity` is out of range: the priority scatter below drops it (no buffer copy).
+            return ts, jnp.full((b,), self.replay.capacity, jnp.int32), jnp.zeros((b,), jnp.float32), metrics
+
+        ts, idx, td_abs, metrics = jax.lax.cond(apply, learn, skip, ts)
+        # Outside the cond so that, under vmap, the select covers [B] indices rather than the [C] priorities.
+        replay = self.replay.update_priorities(replay, idx, td_abs)
+        return ts, replay, metrics
 
     # -- one vector step ----------------------------------------------------------------------------------
     def step(self, c: Carry) -> tuple[Carry, dict]:
@@ -133,7 +146,9 @@ class Learner:
         obs = c.env_state.obs  # [E, D]
         q = self.network.apply(c.train.params, obs)  # [E, A]
         action = epsilon_greedy(k_act, q, eps)
-        nxt = self.env.step(k_env, c.env_state, action, self.distribution(c.episodes))
+        # A finished seed's env stands still (the cond's other branch returns the state unchanged).
+        nxt = jax.lax.cond(live, lambda s: self.env.step(k_env, s, action, self.distribution(c.episodes)),
+                           lambda s: s, c.env_state)
 
         frame = cfg.env.obs_dim
         next_frame = nxt.info["final_obs"][:, :frame]  # [E, F]: the true next frame, also at a reset
@@ -169,7 +184,7 @@ class Learner:
         }
         new = Carry(
             train=ts, replay=replay,
-            env_state=jax.tree_util.tree_map(lambda n, o: jnp.where(live, n, o), nxt, c.env_state),
+            env_state=nxt,
             key=jnp.where(live, key, c.key),
             env_steps=c.env_steps + live * cfg.num_envs,
             episodes=c.episodes + n_done,

@@ -1,6 +1,7 @@
 #!/usr/bin/env python
 """Benchmark the learner: compile time, bare DDQN update, fused vector step, PER overhead, env-steps/s for
-1 and 5 vmapped seeds, and an extrapolation to the paper's 40k episodes. Prints and writes JSON.
+1 seed (the unbatched program `run_experiment` uses for one seed; a vmapped [1] batch is reported beside it)
+and 5 vmapped seeds, and an extrapolation to the paper's 40k episodes. Prints and writes JSON.
 
     python scripts/bench_train.py [--out results/bench_train.json] [--config configs/paper.yaml]
 """
@@ -17,9 +18,11 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
+import optax
 
 from lfjax.agent.dqn import dqn_loss, update_target
 from lfjax.config import load_config
+from lfjax.experiment import over_seeds
 from lfjax.train import Learner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,11 +37,13 @@ def _best(fn, repeats: int) -> float:
     return min(times)
 
 
-def _filled(learner: Learner, seeds: int, warm_chunks: int = 2):
-    """A carry (vmapped over `seeds`) whose replay is past warm-up, so every step does an update."""
+def _filled(learner: Learner, seeds: int, warm_chunks: int = 2, vmap_one: bool = False):
+    """A carry ([seeds, ...]) whose replay is past warm-up, so every step does an update. The program is the
+    one `run_experiment` compiles (`over_seeds`: unbatched for one seed) unless `vmap_one` forces vmap."""
     keys = jnp.stack([jax.random.PRNGKey(s) for s in range(seeds)])
-    carry = jax.jit(jax.vmap(learner.init))(keys)
-    chunk = jax.jit(jax.vmap(learner.chunk))
+    lift = (lambda f: jax.vmap(f)) if vmap_one else (lambda f: over_seeds(f, seeds))
+    carry = jax.jit(lift(learner.init))(keys)
+    chunk = jax.jit(lift(learner.chunk))
     t = time.perf_counter()
     compiled = chunk.lower(carry).compile()
     compile_s = time.perf_counter() - t
@@ -47,10 +52,10 @@ def _filled(learner: Learner, seeds: int, warm_chunks: int = 2):
     return carry, compiled, compile_s
 
 
-def bench_fused(config, seeds: int, repeats: int) -> tuple[float, float]:
+def bench_fused(config, seeds: int, repeats: int, vmap_one: bool = False) -> tuple[float, float]:
     """(ms per vector step, compile seconds) of the whole fused training step."""
     learner = Learner(config)
-    carry, compiled, compile_s = _filled(learner, seeds)
+    carry, compiled, compile_s = _filled(learner, seeds, vmap_one=vmap_one)
     holder = {"c": carry}
 
     def run():
@@ -68,18 +73,19 @@ def bench_bare_update(config, repeats: int, steps: int) -> float:
     _, batch, w = learner.replay.sample(c.replay, jax.random.PRNGKey(0), config.replay.batch_size, 0.4)
     a = config.agent
 
-    def one(ts, _):
-        (loss, aux), grads = jax.value_and_grad(dqn_loss, has_aux=True)(
-            ts.params, ts.target_params, batch, w, learner.network.apply, a.gamma, a.double_q, a.huber_delta)
-        upd, opt = learner.optimizer.update(grads, ts.opt_state, ts.params)
-        import optax
+    def run_scan(ts, batch, w):  # the batch is an argument, not a constant XLA could fold into the update
+        def one(ts, _):
+            (loss, aux), grads = jax.value_and_grad(dqn_loss, has_aux=True)(
+                ts.params, ts.target_params, batch, w, learner.network.apply, a.gamma, a.double_q, a.huber_delta)
+            upd, opt = learner.optimizer.update(grads, ts.opt_state, ts.params)
+            ts = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt, updates=ts.updates + 1)
+            return update_target(ts, a.target_update, a.tau, a.hard_update_every), loss
 
-        ts = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt, updates=ts.updates + 1)
-        return update_target(ts, a.target_update, a.tau, a.hard_update_every), loss
+        return jax.lax.scan(one, ts, None, length=steps)
 
-    run_scan = jax.jit(lambda ts: jax.lax.scan(one, ts, None, length=steps))
-    jax.block_until_ready(run_scan(c.train))
-    return 1e3 * _best(lambda: run_scan(c.train), repeats) / steps
+    run_scan = jax.jit(run_scan)
+    jax.block_until_ready(run_scan(c.train, batch, w))
+    return 1e3 * _best(lambda: run_scan(c.train, batch, w), repeats) / steps
 
 
 def bench_sample(config, prioritized: bool, repeats: int, steps: int) -> float:
@@ -108,7 +114,7 @@ def main() -> None:
     ap.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
     ap.add_argument("--out", default=str(ROOT / "results" / "bench_train.json"))
     ap.add_argument("--chunk-steps", type=int, default=200, help="vector steps per timed chunk")
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5, help="timed chunks per measurement (the fastest counts)")
     args = ap.parse_args()
 
     config = load_config(args.config, {"chunk_steps": args.chunk_steps})
@@ -117,6 +123,7 @@ def main() -> None:
     uniform = replace(config, replay=replace(config.replay, prioritized=False))
     fused_ms, compile_s = bench_fused(config, 1, args.repeats)
     fused_uniform_ms, _ = bench_fused(uniform, 1, args.repeats)
+    fused_vmap1_ms, _ = bench_fused(config, 1, args.repeats, vmap_one=True)
     fused5_ms, compile5_s = bench_fused(config, 5, args.repeats)
     bare_ms = bench_bare_update(config, args.repeats, args.chunk_steps)
     per_ms = bench_sample(config, True, args.repeats, args.chunk_steps)
@@ -139,6 +146,7 @@ def main() -> None:
         "fused_step_ms": round(fused_ms, 3),
         "fused_over_bare": round(fused_ms / bare_ms, 3),
         "fused_step_ms_uniform_replay": round(fused_uniform_ms, 3),
+        "fused_step_ms_vmapped_1seed": round(fused_vmap1_ms, 3),
         "per_overhead": round(fused_ms / fused_uniform_ms - 1, 3),
         "per_sample_update_ms": round(per_ms, 3),
         "uniform_sample_ms": round(uni_ms, 3),

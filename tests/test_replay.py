@@ -98,3 +98,20 @@ def test_full_size_replay_fits_100mb_per_seed():
     state = jax.eval_shape(buf.init)
     nbytes = sum(np.prod(x.shape) * x.dtype.itemsize for x in jax.tree_util.tree_leaves(state))
     assert nbytes <= 100e6, nbytes
+
+
+def test_two_level_search_matches_a_full_prefix_sum():
+    """The block search picks the slot a float64 prefix sum over the whole buffer would pick."""
+    cap = 1000  # blocks of 25
+    buf = PrioritizedReplay(cap, 1, 1)
+    rng = np.random.default_rng(0)
+    prio = rng.exponential(size=cap) * (rng.random(cap) < 0.6)  # ~40% zeros, including whole runs
+    prio[300:420] = 0.0
+    state = buf.init().replace(priority=jnp.asarray(prio, jnp.float32), size=jnp.int32(cap),
+                               insert_pos=jnp.int32(0))
+    u = jnp.asarray(rng.random(4096), jnp.float32)
+    idx = np.asarray(jax.jit(buf._search)(state, u))
+    cum = np.cumsum(np.asarray(prio, np.float32).astype(np.float64))
+    expected = np.searchsorted(cum, np.asarray(u, np.float64) * cum[-1], side="right")
+    assert (prio[idx] > 0).all()
+    assert np.mean(idx == expected) > 0.995  # float32 vs float64 mass can disagree at a slot edge

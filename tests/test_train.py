@@ -15,7 +15,7 @@ import pytest
 
 import lfjax
 from lfjax.config import load_config
-from lfjax.experiment import TrainingDiverged, params_hash, run_experiment
+from lfjax.experiment import TrainingDiverged, over_seeds, params_hash, run_experiment
 from lfjax.train import Learner, make_train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -202,13 +202,15 @@ print(json.dumps({{"devices": len(jax.devices()), "shards": len(leaf.sharding.de
 
 
 def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(smoke):
+    """A lone seed runs the unbatched program (`over_seeds`), a seed list the vmapped one: close, not bitwise."""
     learner = Learner(smoke)
-    one = jax.jit(jax.vmap(learner.init))(jnp.stack([jax.random.PRNGKey(1)]))
-    two = jax.jit(jax.vmap(learner.init))(jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)]))
-    chunk = jax.jit(jax.vmap(learner.chunk))
+    one = jax.jit(over_seeds(learner.init, 1))(jnp.stack([jax.random.PRNGKey(1)]))
+    two = jax.jit(over_seeds(learner.init, 2))(jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)]))
+    chunk_one, chunk_two = jax.jit(over_seeds(learner.chunk, 1)), jax.jit(over_seeds(learner.chunk, 2))
     for _ in range(2):
-        one, _ = chunk(one)
-        two, _ = chunk(two)
+        one, _ = chunk_one(one)
+        two, _ = chunk_two(two)
+    assert int(one.train.updates[0]) > 0  # past warm-up: the comparison covers learning, not just acting
     a = jax.tree_util.tree_leaves(one.train.params)
     b = jax.tree_util.tree_leaves(jax.tree_util.tree_map(lambda x: x[1:], two.train.params))
     for x, y in zip(a, b):

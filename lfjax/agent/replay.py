@@ -2,9 +2,10 @@
 
 `PrioritizedReplay` is proportional PER (Schaul et al. 2016): P(i) ∝ p_i with p_i = (|δ_i| + ε)^α, new
 transitions at the running max priority, stratified sampling, importance weights (N·P(i))^−β normalised by
-their max over the batch. Sampling takes a fresh cumulative sum of the priorities and a binary search (`searchsorted`) every
-time: nothing is accumulated across updates, so there is no sum-tree drift, an unfilled slot (priority 0) is
-never returned and the weights stay finite. `UniformReplay` shares the state and interface (weights = 1).
+their max over the batch. Sampling takes fresh cumulative sums of the priorities (two levels: blocks of ≈√C
+slots, then inside the picked blocks) and binary searches every time: nothing is accumulated across updates,
+so there is no sum-tree drift, an unfilled slot (priority 0) is never returned and the weights stay finite.
+`UniformReplay` shares the state and interface (weights = 1).
 
 Each transition is stored once: the stacked observation [D] and only the newest frame of the next
 observation [F]; the next stack is rebuilt as [next_frame, obs[:-F]] (valid across auto-resets because the
@@ -44,6 +45,13 @@ def next_obs_from(obs: jax.Array, next_frame: jax.Array) -> jax.Array:
     """Rebuild the stacked next observation: [next_frame, obs without its oldest frame] → [..., D]."""
     f = next_frame.shape[-1]
     return jnp.concatenate([next_frame, obs[..., : obs.shape[-1] - f]], axis=-1)
+
+
+def _block_size(capacity: int) -> int:
+    """The divisor of `capacity` closest to √capacity (the two-level search needs equal blocks)."""
+    root = capacity**0.5
+    divisors = [d for d in range(1, int(root) + 1) if capacity % d == 0]
+    return min(divisors + [capacity // d for d in divisors], key=lambda d: abs(d - root))
 
 
 class UniformReplay:
@@ -106,16 +114,12 @@ class PrioritizedReplay(UniformReplay):
     def __init__(self, capacity: int, obs_dim: int, frame_dim: int, alpha: float = 0.6, eps: float = 1e-6):
         super().__init__(capacity, obs_dim, frame_dim)
         self.alpha, self.eps = alpha, eps
+        self.block = _block_size(capacity)
 
     def sample(self, state: ReplayState, key: jax.Array, batch_size: int, beta: jax.Array) -> tuple[jax.Array, Batch, jax.Array]:
         """Stratified proportional sampling: one draw per equal-mass stratum of the priority mass."""
-        cumsum = jnp.cumsum(state.priority)  # [C], non-decreasing: priorities are ≥ 0
-        total = cumsum[-1]
         u = (jnp.arange(batch_size, dtype=jnp.float32) + jax.random.uniform(key, (batch_size,))) / batch_size
-        # side='right' returns the first slot whose cumulative mass exceeds the target, so its own priority
-        # is > 0 (never an unfilled slot); the clip only guards a target rounded up to exactly `total`.
-        idx = jnp.searchsorted(cumsum, u * total, side="right").astype(jnp.int32)
-        idx = jnp.clip(idx, 0, jnp.maximum(state.size, 1) - 1)
+        idx = self._search(state, u)  # [B]
         prio = state.priority[idx]  # [B], > 0
         # w_i = (N·P(i))^−β, normalised by the batch's max. (Normalising by the buffer-wide max, i.e. by the
         # smallest priority ever stored, lets the odd near-zero-priority sample outweigh the rest of its batch
@@ -123,9 +127,32 @@ class PrioritizedReplay(UniformReplay):
         weights = (jnp.min(prio) / prio) ** beta
         return idx, self._gather(state, idx), weights.astype(jnp.float32)
 
+    def _search(self, state: ReplayState, u: jax.Array) -> jax.Array:
+        """Slots holding the fractions u [B] ∈ [0, 1) of the priority mass → [B] int32, each with priority > 0.
+
+        Two levels, both recomputed from the priorities on every call (nothing accumulates, so nothing drifts):
+        the [C] priorities viewed as [C/K, K] blocks, K ≈ √C; a cumulative sum over the block sums picks each
+        draw's block, a cumulative sum inside only the B picked blocks picks the slot. That reads the buffer
+        once (the block sums) instead of a full-length prefix sum."""
+        k = self.block
+        blocks = state.priority.reshape(-1, k)  # [C/K, K]
+        block_cum = jnp.cumsum(jnp.sum(blocks, axis=1))  # [C/K], non-decreasing: priorities are ≥ 0
+        target = u * block_cum[-1]  # [B]
+        bi = jnp.clip(jnp.searchsorted(block_cum, target, side="right"), 0, blocks.shape[0] - 1)  # [B]
+        before = jnp.where(bi > 0, block_cum[jnp.maximum(bi - 1, 0)], 0.0)  # [B] mass of the earlier blocks
+        inner = jnp.cumsum(blocks[bi], axis=1)  # [B, K]
+        # side='right' returns the first slot whose cumulative mass exceeds the target, so its own priority is
+        # > 0; the target is kept strictly below the block's own total (rounding differs between the levels).
+        rest = jnp.clip(target - before, 0.0, jnp.nextafter(inner[:, -1], 0.0))  # [B]
+        j = jax.vmap(lambda row, t: jnp.searchsorted(row, t, side="right"))(inner, rest)  # [B]
+        idx = (bi * k + jnp.minimum(j, k - 1)).astype(jnp.int32)
+        # Only reachable through rounding at a block edge: fall back to the newest slot (max priority, > 0).
+        newest = (state.insert_pos - 1) % self.capacity
+        return jnp.where(state.priority[idx] > 0, idx, newest)
+
     def update_priorities(self, state: ReplayState, idx: jax.Array, td_abs: jax.Array) -> ReplayState:
-        """p_i = (|δ_i| + ε)^α for the sampled slots; the running max follows."""
-        """Slots ≥ capacity are dropped (how a gated update writes nothing)."""
+        """p_i = (|δ_i| + ε)^α for the sampled slots; the running max follows. Slots ≥ capacity are dropped
+        (how a gated update writes nothing)."""
         prio = (jnp.abs(td_abs) + self.eps) ** self.alpha
         written = jnp.where(idx < self.capacity, prio, 0.0)
         return state.replace(priority=state.priority.at[idx].set(prio, mode="drop"),
