@@ -28,13 +28,25 @@ from lfjax.train import Learner
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _best(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
+def _timer(fn):
+    """A zero-argument callable → seconds of one `fn()` run to completion."""
+
+    def once() -> float:
         t = time.perf_counter()
         jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t)
-    return min(times)
+        return time.perf_counter() - t
+
+    return once
+
+
+def interleaved(timers: dict, repeats: int) -> dict[str, list[float]]:
+    """Run every timer once per round, `repeats` rounds: slow phases of a shared VM hit all of them alike,
+    so ratios taken within a round are steadier than ratios of separately taken minima."""
+    times = {name: [] for name in timers}
+    for _ in range(repeats):
+        for name, once in timers.items():
+            times[name].append(once())
+    return times
 
 
 def _filled(learner: Learner, seeds: int, warm_chunks: int = 2, vmap_one: bool = False):
@@ -52,8 +64,8 @@ def _filled(learner: Learner, seeds: int, warm_chunks: int = 2, vmap_one: bool =
     return carry, compiled, compile_s
 
 
-def bench_fused(config, seeds: int, repeats: int, vmap_one: bool = False) -> tuple[float, float]:
-    """(ms per vector step, compile seconds) of the whole fused training step."""
+def bench_fused(config, seeds: int, vmap_one: bool = False):
+    """(timer of one chunk of the whole fused training step, compile seconds)."""
     learner = Learner(config)
     carry, compiled, compile_s = _filled(learner, seeds, vmap_one=vmap_one)
     holder = {"c": carry}
@@ -62,11 +74,11 @@ def bench_fused(config, seeds: int, repeats: int, vmap_one: bool = False) -> tup
         holder["c"], m = compiled(holder["c"])
         return m
 
-    return 1e3 * _best(run, repeats) / config.chunk_steps, compile_s
+    return _timer(run), compile_s
 
 
-def bench_bare_update(config, repeats: int, steps: int) -> float:
-    """ms per bare DDQN update (sample-free: a fixed batch of 128; loss, grads, Adam, soft target)."""
+def bench_bare_update(config, steps: int):
+    """Timer of `steps` bare DDQN updates (sample-free: a fixed batch of 128; loss, grads, Adam, soft target)."""
     learner = Learner(config)
     carry, compiled, _ = _filled(learner, 1, warm_chunks=1)
     c = jax.tree_util.tree_map(lambda x: x[0], carry)
@@ -85,11 +97,11 @@ def bench_bare_update(config, repeats: int, steps: int) -> float:
 
     run_scan = jax.jit(run_scan)
     jax.block_until_ready(run_scan(c.train, batch, w))
-    return 1e3 * _best(lambda: run_scan(c.train, batch, w), repeats) / steps
+    return _timer(lambda: run_scan(c.train, batch, w))
 
 
-def bench_sample(config, prioritized: bool, repeats: int, steps: int) -> float:
-    """ms per replay sample (+ priority update for PER) of a full-size buffer."""
+def bench_sample(config, prioritized: bool, steps: int):
+    """Timer of `steps` replay samples (+ priority updates for PER) of a full-size buffer."""
     from dataclasses import replace
 
     cfg = replace(config, replay=replace(config.replay, prioritized=prioritized))
@@ -106,7 +118,7 @@ def bench_sample(config, prioritized: bool, repeats: int, steps: int) -> float:
 
     run_scan = jax.jit(lambda s, key: jax.lax.scan(one, s, jax.random.split(key, steps)))
     jax.block_until_ready(run_scan(state, jax.random.PRNGKey(1)))
-    return 1e3 * _best(lambda: run_scan(state, jax.random.PRNGKey(1)), repeats) / steps
+    return _timer(lambda: run_scan(state, jax.random.PRNGKey(1)))
 
 
 def main() -> None:
@@ -114,20 +126,26 @@ def main() -> None:
     ap.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
     ap.add_argument("--out", default=str(ROOT / "results" / "bench_train.json"))
     ap.add_argument("--chunk-steps", type=int, default=200, help="vector steps per timed chunk")
-    ap.add_argument("--repeats", type=int, default=5, help="timed chunks per measurement (the fastest counts)")
+    ap.add_argument("--repeats", type=int, default=10, help="interleaved timing rounds (the fastest counts)")
     args = ap.parse_args()
 
     config = load_config(args.config, {"chunk_steps": args.chunk_steps})
     from dataclasses import replace
 
     uniform = replace(config, replay=replace(config.replay, prioritized=False))
-    fused_ms, compile_s = bench_fused(config, 1, args.repeats)
-    fused_uniform_ms, _ = bench_fused(uniform, 1, args.repeats)
-    fused_vmap1_ms, _ = bench_fused(config, 1, args.repeats, vmap_one=True)
-    fused5_ms, compile5_s = bench_fused(config, 5, args.repeats)
-    bare_ms = bench_bare_update(config, args.repeats, args.chunk_steps)
-    per_ms = bench_sample(config, True, args.repeats, args.chunk_steps)
-    uni_ms = bench_sample(config, False, args.repeats, args.chunk_steps)
+    fused, compile_s = bench_fused(config, 1)
+    fused5, compile5_s = bench_fused(config, 5)
+    timers = {
+        "fused": fused, "bare": bench_bare_update(config, args.chunk_steps),
+        "fused_uniform": bench_fused(uniform, 1)[0], "fused_vmapped_1seed": bench_fused(config, 1, vmap_one=True)[0],
+        "fused_5seeds": fused5,
+        "per_sample": bench_sample(config, True, args.chunk_steps),
+        "uniform_sample": bench_sample(config, False, args.chunk_steps),
+    }
+    times = interleaved(timers, args.repeats)
+    ms = {k: 1e3 * min(v) / args.chunk_steps for k, v in times.items()}  # fastest round: least disturbed
+    round_ratio = sorted(f / b for f, b in zip(times["fused"], times["bare"]))
+    fused_ms, bare_ms, fused5_ms = ms["fused"], ms["bare"], ms["fused_5seeds"]
 
     e = config.num_envs
     sps1 = e / (fused_ms / 1e3)
@@ -145,18 +163,23 @@ def main() -> None:
         "bare_update_ms": round(bare_ms, 3),
         "fused_step_ms": round(fused_ms, 3),
         "fused_over_bare": round(fused_ms / bare_ms, 3),
-        "fused_step_ms_uniform_replay": round(fused_uniform_ms, 3),
-        "fused_step_ms_vmapped_1seed": round(fused_vmap1_ms, 3),
-        "per_overhead": round(fused_ms / fused_uniform_ms - 1, 3),
-        "per_sample_update_ms": round(per_ms, 3),
-        "uniform_sample_ms": round(uni_ms, 3),
+        "fused_over_bare_per_round": {"min": round(round_ratio[0], 3),
+                                      "median": round(round_ratio[len(round_ratio) // 2], 3),
+                                      "max": round(round_ratio[-1], 3)},
+        "fused_step_ms_uniform_replay": round(ms["fused_uniform"], 3),
+        "fused_step_ms_vmapped_1seed": round(ms["fused_vmapped_1seed"], 3),
+        "per_overhead": round(fused_ms / ms["fused_uniform"] - 1, 3),
+        "per_sample_update_ms": round(ms["per_sample"], 3),
+        "uniform_sample_ms": round(ms["uniform_sample"], 3),
         "env_steps_per_s_1seed": round(sps1),
         "env_steps_per_s_5seeds": round(sps5),
         "fused_step_ms_5seeds": round(fused5_ms, 3),
+        "fused_step_ms_per_seed_at_5seeds": round(fused5_ms / 5, 3),
         "minutes_per_seed_40k_episodes": minutes,
         "minutes_for_5_vmapped_seeds_40k_episodes": minutes5,
         "extrapolation": "40k episodes × L env steps / 12 envs vector steps × fused_step_ms; L = mean episode "
                          "length in env steps (190 ≈ a successful Hard episode, 500 = every episode times out)",
+        "timing": "every timer once per round, `repeats` interleaved rounds; ms = the fastest round",
         "config": args.config, "chunk_steps": args.chunk_steps, "repeats": args.repeats,
         "jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
         "platform": platform.platform(), "git_commit": commit, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
