@@ -223,6 +223,11 @@ def run_experiment(
             raise ValueError(f"checkpoint {str(out_dir / CHECKPOINT_DIR / str(chunk))!r} is corrupt or unreadable: "
                              f"{type(err).__name__}: {str(err)[:300]}") from None
         _truncate_logs(out_dir, seeds, chunk)
+        # A resume is bit-identical only under the same compiled code: record which code continued the run.
+        meta = json.loads((out_dir / RUN_FILE).read_text())
+        meta.setdefault("resumes", []).append({"chunk": chunk, "git_commit": _git_commit(), "jax": jax.__version__,
+                                               "command": command, "time": time.ctime()})
+        (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
         meta = {"config": to_dict(config), "seeds": seeds, "git_commit": _git_commit(), "command": command,
                 "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "started": time.ctime()}
