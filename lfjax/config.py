@@ -46,6 +46,7 @@ class ReplayConfig:
     beta_end: float = 1.0
     priority_eps: float = 1e-6
     warmup: int = 1000  # transitions before the first gradient update
+    n_step: int = 1  # n-step returns (1 = the paper's one-step TD target); not in the paper, see replay.NStepReplay
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,6 +119,9 @@ def validate(cfg: TrainConfig) -> None:
         _fail("replay.warmup", f"≤ replay.capacity = {r.capacity}", r.warmup)
     if cfg.num_envs > r.capacity:
         _fail("num_envs", f"≤ replay.capacity = {r.capacity}", cfg.num_envs)
+    _int("replay.n_step", r.n_step, 1)
+    if r.n_step * cfg.num_envs > r.capacity:
+        _fail("replay.n_step", f"≤ replay.capacity / num_envs = {r.capacity // cfg.num_envs}", r.n_step)
     _real("replay.alpha", r.alpha, 0, 1, False, False)
     _real("replay.beta_start", r.beta_start, 0, 1, False, False)
     _real("replay.beta_end", r.beta_end, 0, 1, False, False)

@@ -31,7 +31,7 @@ import numpy as np
 import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from lfjax.config import TrainConfig, config_diff, to_dict
+from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.train import Carry, Learner
 
@@ -142,7 +142,8 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
         if not run_file.is_file():
             raise ValueError(f"--resume: {str(out_dir)!r} holds no run (no {RUN_FILE})")
         stored = json.loads(run_file.read_text())
-        diff = config_diff(stored["config"], to_dict(config))
+        # Parsed first, so a field added to the config since the run started compares at its default.
+        diff = config_diff(to_dict(from_dict(stored["config"])), to_dict(config))
         if diff:
             raise ValueError("--resume: the config differs from the checkpoint's in: " + "; ".join(diff))
         if stored["seeds"] != seeds:

@@ -23,7 +23,7 @@ from flax import struct
 
 from lfjax.agent.dqn import TrainState, dqn_loss, epsilon_greedy, linear_schedule, make_optimizer, update_target
 from lfjax.agent.networks import QNetwork
-from lfjax.agent.replay import PrioritizedReplay, ReplayState, UniformReplay
+from lfjax.agent.replay import NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
 from lfjax.config import TrainConfig
 from lfjax.env import curriculum as cur
 from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
@@ -55,12 +55,14 @@ def make_network(config: TrainConfig) -> QNetwork:
                     head_hidden=a.head_hidden, dueling=a.dueling, layer_norm=a.layer_norm)
 
 
-def make_replay(config: TrainConfig) -> UniformReplay:
+def make_replay(config: TrainConfig) -> UniformReplay | NStepReplay:
     r = config.replay
     obs_dim = config.env.obs_dim * config.frame_stack
     if r.prioritized:
-        return PrioritizedReplay(r.capacity, obs_dim, config.env.obs_dim, r.alpha, r.priority_eps)
-    return UniformReplay(r.capacity, obs_dim, config.env.obs_dim)
+        base = PrioritizedReplay(r.capacity, obs_dim, config.env.obs_dim, r.alpha, r.priority_eps)
+    else:
+        base = UniformReplay(r.capacity, obs_dim, config.env.obs_dim)
+    return base if r.n_step == 1 else NStepReplay(base, r.n_step, config.num_envs, config.agent.gamma)
 
 
 class Learner:
@@ -153,12 +155,13 @@ class Learner:
         frame = cfg.env.obs_dim
         next_frame = nxt.info["final_obs"][:, :frame]  # [E, F]: the true next frame, also at a reset
         discount = 1.0 - nxt.terminated.astype(jnp.float32)  # time-outs bootstrap
-        replay = self.replay.add(c.replay, obs, next_frame, action, nxt.reward, discount, valid=live)
+        ended = nxt.terminated | nxt.truncated  # [E]
+        replay = self.replay.add(c.replay, obs, next_frame, action, nxt.reward, discount, valid=live, last=ended)
         ready = live & (replay.size >= cfg.replay.warmup)
         ts, replay, upd_metrics = self.update(c.train, replay, k_upd, self.beta(c.episodes), ready)
 
         # Episode bookkeeping: returns, lengths and a ring of the last W outcomes.
-        done = (nxt.terminated | nxt.truncated) & live  # [E]
+        done = ended & live  # [E]
         ep_return = c.ep_return + nxt.reward
         ep_length = c.ep_length + 1
         outcome = nxt.info["outcome"]

@@ -48,6 +48,8 @@ def test_round_trip():
         ({"agent": {"lr": -1e-3}}, "agent.lr"),
         ({"replay": {"batch_size": 200, "capacity": 100}}, "replay.batch_size"),
         ({"agent": {"tau": 0.0}}, "agent.tau"),
+        ({"replay": {"n_step": 0}}, "replay.n_step"),
+        ({"replay": {"n_step": 20, "capacity": 200, "warmup": 100}}, "replay.n_step"),
         ({"agent": {"tau": 1.5}}, "agent.tau"),
         ({"exploration": {"eps_start": 0.1, "eps_end": 0.5}}, "exploration.eps_end"),
         ({"episodes": 0}, "episodes"),

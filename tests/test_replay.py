@@ -115,3 +115,70 @@ def test_two_level_search_matches_a_full_prefix_sum():
     expected = np.searchsorted(cum, np.asarray(u, np.float64) * cum[-1], side="right")
     assert (prio[idx] > 0).all()
     assert np.mean(idx == expected) > 0.995  # float32 vs float64 mass can disagree at a slot edge
+
+
+def _nstep_reference(records, idx, n, e, gamma):
+    """records[slot] = (env, t, reward, discount, last, next_obs id); the n-step target by walking env time."""
+    by_env_t = {(r[0], r[1]): r for r in records.values()}
+    env, t, *_ = records[idx]
+    ret, m = 0.0, 0
+    for k in range(n):
+        r = by_env_t.get((env, t + k))
+        if r is None:
+            break
+        ret += gamma**k * r[2]
+        m, end = k + 1, r
+        if r[4]:
+            break
+    return ret, end[3] * gamma ** (m - 1), end[5]
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(1, 4), st.integers(1, 5), st.integers(0, 2**31 - 1), st.sampled_from([37, 40, 64]))
+def test_n_step_targets_match_walking_each_envs_episode(num_envs, n, seed, cap):
+    """Against a reference that follows each env through time: returns cut at episode ends and at the newest
+    data, bootstrap discount γ^(m−1)·d, next observation of the last transition used — also across the ring's
+    wrap-around (capacities that are not a multiple of num_envs included)."""
+    from lfjax.agent.replay import NStepReplay
+
+    gamma = 0.9
+    if n * num_envs > cap:
+        return
+    buf = NStepReplay(UniformReplay(cap, 1, 1), n, num_envs, gamma)
+    state = buf.init()
+    rng = np.random.default_rng(seed)
+    records, pos, uid = {}, 0, 0
+    for t in range(int(rng.integers(1, 3 * cap // num_envs + 2))):
+        reward = rng.normal(size=num_envs).astype(np.float32)
+        last = rng.random(num_envs) < 0.3
+        discount = np.where(last & (rng.random(num_envs) < 0.5), 0.0, 1.0).astype(np.float32)  # some time-outs
+        ids = np.arange(uid, uid + num_envs, dtype=np.float32)[:, None]
+        state = buf.add(state, ids, ids + 0.5, jnp.zeros(num_envs, jnp.int32), jnp.asarray(reward),
+                        jnp.asarray(discount), last=jnp.asarray(last))
+        for env in range(num_envs):
+            records[(pos + env) % cap] = (env, t, float(reward[env]), float(discount[env]), bool(last[env]),
+                                          uid + env + 0.5)
+        pos, uid = (pos + num_envs) % cap, uid + num_envs
+    idx = jnp.arange(int(state.size), dtype=jnp.int32)
+    batch = jax.jit(buf._gather)(state, idx)
+    for i in range(int(state.size)):
+        ret, disc, nxt = _nstep_reference(records, i, n, num_envs, gamma)
+        np.testing.assert_allclose(float(batch.reward[i]), ret, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(float(batch.discount[i]), disc, rtol=1e-6)
+        assert float(batch.next_obs[i, 0]) == nxt
+
+
+def test_one_step_replay_equals_the_base_batch():
+    from lfjax.agent.replay import NStepReplay
+
+    base = PrioritizedReplay(CAP, D, F)
+    one = NStepReplay(base, 1, 4, 0.99)
+    s1, s0 = one.init(), base.init()
+    for start in range(0, 40, 4):
+        obs = jnp.arange(start, start + 4, dtype=jnp.float32)[:, None] * jnp.ones((1, D))
+        args = (obs, obs[:, :F] + 0.5, jnp.arange(4), jnp.arange(4.0) + start, jnp.ones(4))
+        s1, s0 = one.add(s1, *args, last=jnp.arange(4) == start % 3), base.add(s0, *args)
+    k = jax.random.PRNGKey(3)
+    i1, b1, w1 = one.sample(s1, k, 16, 0.5)
+    i0, b0, w0 = base.sample(s0, k, 16, 0.5)
+    chex.assert_trees_all_equal((i1, b1, w1), (i0, b0, w0))

@@ -203,6 +203,20 @@ print(json.dumps({{"devices": len(jax.devices()), "shards": len(leaf.sharding.de
     assert info == {"devices": 2, "shards": 2}
 
 
+def test_n_step_learner_trains(smoke):
+    """replay.n_step = 3 (the robust variant's lever): the same scanned loop, finite losses, updates made."""
+    from dataclasses import replace
+
+    cfg = replace(smoke, replay=replace(smoke.replay, n_step=3))
+    learner = Learner(cfg)
+    carry = jax.jit(learner.init)(jax.random.PRNGKey(0))
+    chunk = jax.jit(learner.chunk)
+    for _ in range(3):
+        carry, m = chunk(carry)
+    assert int(carry.train.updates) > 0 and np.isfinite(float(m["loss"])) and np.isfinite(float(m["q_abs_max"]))
+    assert bool(jnp.any(carry.replay.last))  # episode ends were stored
+
+
 def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(smoke):
     """A lone seed runs the unbatched program (`over_seeds`), a seed list the vmapped one: close, not bitwise."""
     learner = Learner(smoke)

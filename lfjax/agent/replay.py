@@ -72,9 +72,11 @@ class UniformReplay:
         )
 
     def add(self, state: ReplayState, obs: jax.Array, next_frame: jax.Array, action: jax.Array, reward: jax.Array,
-            discount: jax.Array, valid: jax.Array | bool = True) -> ReplayState:
+            discount: jax.Array, valid: jax.Array | bool = True, last: jax.Array | None = None) -> ReplayState:
         """Write n transitions ([n, D], [n, F], [n], [n], [n]) at the ring position, at max priority.
-        `valid=False` writes nothing (the scatter drops out-of-range slots, so no buffer is copied)."""
+        `valid=False` writes nothing (the scatter drops out-of-range slots, so no buffer is copied). `last`
+        (episode ends) is only stored by `NStepReplay`."""
+        del last
         n = obs.shape[0]
         valid = jnp.asarray(valid, bool)
         idx = (state.insert_pos + jnp.arange(n, dtype=jnp.int32)) % self.capacity  # [n]
@@ -157,3 +159,64 @@ class PrioritizedReplay(UniformReplay):
         written = jnp.where(idx < self.capacity, prio, 0.0)
         return state.replace(priority=state.priority.at[idx].set(prio, mode="drop"),
                              max_priority=jnp.maximum(state.max_priority, jnp.max(written)))
+
+
+@struct.dataclass
+class NStepReplayState(ReplayState):
+    last: jax.Array  # [C] bool: the transition ended its episode (terminal or time-out)
+
+
+class NStepReplay:
+    """A replay (uniform or PER) with n-step targets; same interface. A sampled transition's return runs over
+    the next n − 1 transitions of the same env, cut at its episode's end and at the newest data.
+
+    The learner adds one transition per env per vector step in env order, so env e's next transition sits
+    `num_envs` slots later in the ring (also across the wrap-around). The batch's `reward` is the n-step
+    return Σ_{k<m} γ^k r_k over the m ≤ n transitions used, `next_obs` the m-th one's next observation and
+    `discount` its discount × γ^(m−1), so the one-step target r + γ·d·Q(s') becomes the n-step target.
+    Priorities and importance weights are the base replay's. As in Rainbow, the n-step returns of replayed
+    (off-policy) data are not importance-corrected."""
+
+    def __init__(self, base: UniformReplay, n: int, num_envs: int, gamma: float):
+        self.base, self.n, self.num_envs, self.gamma = base, n, num_envs, gamma
+        self.capacity, self.prioritized = base.capacity, base.prioritized
+
+    def init(self) -> NStepReplayState:
+        s = self.base.init()
+        return NStepReplayState(**{f: getattr(s, f) for f in s.__dataclass_fields__},
+                                last=jnp.zeros((self.capacity,), bool))
+
+    def add(self, state: NStepReplayState, obs: jax.Array, next_frame: jax.Array, action: jax.Array,
+            reward: jax.Array, discount: jax.Array, valid: jax.Array | bool = True,
+            last: jax.Array | None = None) -> NStepReplayState:
+        """`base.add` plus `last` [n] bool (the transition ended its episode)."""
+        if last is None:
+            raise ValueError("NStepReplay.add needs last= (which transitions ended their episode)")
+        idx = (state.insert_pos + jnp.arange(obs.shape[0], dtype=jnp.int32)) % self.capacity
+        idx = jnp.where(jnp.asarray(valid, bool), idx, self.capacity)  # dropped when not valid
+        new = self.base.add(state, obs, next_frame, action, reward, discount, valid)
+        return new.replace(last=state.last.at[idx].set(jnp.asarray(last, bool), mode="drop"))
+
+    def sample(self, state: NStepReplayState, key: jax.Array, batch_size: int, beta: jax.Array
+               ) -> tuple[jax.Array, Batch, jax.Array]:
+        idx, _, weights = self.base.sample(state, key, batch_size, beta)  # its one-step batch is dead code
+        return idx, self._gather(state, idx), weights
+
+    def update_priorities(self, state: NStepReplayState, idx: jax.Array, td_abs: jax.Array) -> NStepReplayState:
+        return self.base.update_priorities(state, idx, td_abs)
+
+    def _gather(self, state: NStepReplayState, idx: jax.Array) -> Batch:
+        c, e = self.capacity, self.num_envs
+        k = jnp.arange(self.n, dtype=jnp.int32)  # [n]
+        slots = (idx[:, None] + e * k) % c  # [B, n]: the same env's next n transitions
+        newer = (state.insert_pos - 1 - idx) % c  # [B] slots written after idx
+        last = state.last[slots].astype(jnp.int32)  # [B, n]
+        ended_before = jnp.cumsum(last, axis=1) - last  # [B, n] episode ends among transitions 0..k−1
+        use = (e * k <= newer[:, None]) & (ended_before == 0)  # [B, n]; k = 0 always used
+        m = jnp.sum(use, axis=1)  # [B] in [1, n]
+        powers = self.gamma ** k.astype(jnp.float32)  # [n]
+        ret = jnp.sum(jnp.where(use, state.reward[slots] * powers, 0.0), axis=1)  # [B]
+        end = jnp.take_along_axis(slots, (m - 1)[:, None], axis=1)[:, 0]  # [B] the last transition used
+        return Batch(obs=state.obs[idx], action=state.action[idx], reward=ret,
+                     discount=state.discount[end] * powers[m - 1],
+                     next_obs=next_obs_from(state.obs[end], state.next_frame[end]))
