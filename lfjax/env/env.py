@@ -138,6 +138,11 @@ def _target_and_dgeo(
     return target, d_geo
 
 
+def _in_leader_frame(c: jax.Array, s: jax.Array, rel: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """A world-frame offset rel [2] in the leader's frame (heading cos c, sin s) → (x ahead, y left, |rel|)."""
+    return c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], jnp.linalg.norm(rel)
+
+
 def _observe(
     cfg: EnvConfig,
     leader: jax.Array,
@@ -151,22 +156,24 @@ def _observe(
 ) -> jax.Array:
     """The single-frame observation → [15 + num_beams] (SPEC §4; every distance over a fixed scale)."""
     c, s = jnp.cos(leader[2]), jnp.sin(leader[2])
-    rel = target - leader[:2]
-    e_x = c * rel[0] + s * rel[1]
-    e_y = -s * rel[0] + c * rel[1]
-    psi = jnp.arctan2(e_y, e_x)
-    fr = follower[:2] - leader[:2]
-    beta = jnp.arctan2(-s * fr[0] + c * fr[1], c * fr[0] + s * fr[1])
+    e_x, e_y, dist = _in_leader_frame(c, s, target - leader[:2])  # target bearing ψ = atan2(e_y, e_x)
+    f_x, f_y, dist_f = _in_leader_frame(c, s, follower[:2] - leader[:2])  # follower bearing β
+    # sin/cos of the bearings straight from the frame coordinates: the same numbers as sin(atan2(y, x)) and
+    # cos(atan2(y, x)) without three transcendentals per bearing (atan2(0, 0) = 0 → (0, 1) at distance 0).
+    sin_cos = lambda y, x, d: (jnp.where(d > 0, y / jnp.where(d > 0, d, 1.0), 0.0),  # noqa: E731
+                               jnp.where(d > 0, x / jnp.where(d > 0, d, 1.0), 1.0))
+    sin_psi, cos_psi = sin_cos(e_y, e_x, dist)
+    sin_beta, cos_beta = sin_cos(f_y, f_x, dist_f)
     head = jnp.stack([
         e_x / cfg.obs_pos_scale,
         e_y / cfg.obs_pos_scale,
-        jnp.linalg.norm(rel) / cfg.obs_pos_scale,
-        jnp.linalg.norm(fr) / cfg.obs_dlf_scale,
+        dist / cfg.obs_pos_scale,
+        dist_f / cfg.obs_dlf_scale,
         s, c,
-        jnp.sin(psi), jnp.cos(psi),
+        sin_psi, cos_psi,
         gap_passed.astype(jnp.float32), door_passed.astype(jnp.float32),
         prev_action[0] / 0.5, prev_action[1] / 1.0,
-        jnp.sin(beta), jnp.cos(beta),
+        sin_beta, cos_beta,
         jnp.minimum(follower_clear / cfg.max_range, 1.0),
     ])
     return jnp.concatenate([head, ranges / cfg.max_range]).astype(jnp.float32)
@@ -261,8 +268,10 @@ class LeaderFollowerEnv:
         step_count = state.step_count + 1
         truncated = (step_count >= cfg.max_steps) & ~terminated
 
-        rel = target - leader[:2]
-        cos_psi = jnp.cos(wrap_angle(jnp.arctan2(rel[1], rel[0]) - leader[2]))
+        # cos ψ = cos(atan2(rel) − θ) = (rel · heading) / |rel|; at |rel| = 0, atan2 gives 0, so cos(−θ).
+        c_th = jnp.cos(leader[2])
+        ahead, _, dist = _in_leader_frame(c_th, jnp.sin(leader[2]), target - leader[:2])
+        cos_psi = jnp.where(dist > 0, ahead / jnp.where(dist > 0, dist, 1.0), c_th)
         terms = reward_terms(
             cfg.reward, state.d_geo, d_geo, cos_psi, v, omega, state.prev_action[1],
             (gap_passed & ~state.gap_passed).astype(jnp.float32),
