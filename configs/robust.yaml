@@ -1,17 +1,18 @@
 # OUR variant, not the paper's: aimed at generalization under full randomization (issue 4 §4). The "full"
-# rows stay the paper's protocol; this one changes three things the evidence points at:
+# rows stay the paper's protocol. What the evidence points at, and what this changes:
 # - uniform replay: PER with the paper's β 0.4 → 1 inflates Q and collapses the policy here
-#   (results/diagnostics/README.md); SPEC §9's reference learner reached 81.5% with uniform replay;
-# - a short curriculum (phase 1 for 1k episodes, phase 2 ramps to full randomization by 3k): most of the
-#   training happens on randomized Hard-width geometry, where SPEC §9 says the work is (the 1.0 door);
-# - 20k episodes with ε decayed over the first 5k.
+#   (results/diagnostics/README.md; the Full run);
+# - no curriculum: every episode under phase-3 conditions (gap 2.0, door 1.0, d_coll 0.50, full
+#   randomization). A short phase-1 → phase-3 curriculum diverged at the switch (Q 40 → 270 while success fell
+#   from 54% to 0%: results/attempts/robust_short_curriculum/); training on phase 3 from the start did not
+#   (configs/phase3_uniform.yaml: 82% training success by episode 2.9k, Q ≈ 90, as SPEC §9's reference);
+# - 20k episodes, ε decayed over the first 2k.
 inherit: paper.yaml
 name: robust
 episodes: 20000
 curriculum:
-  phase1_end: 1000
-  phase2_end: 3000
+  enabled: false
 replay:
   prioritized: false
 exploration:
-  eps_decay_episodes: 5000
+  eps_decay_episodes: 2000
