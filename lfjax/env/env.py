@@ -143,6 +143,11 @@ def _in_leader_frame(c: jax.Array, s: jax.Array, rel: jax.Array) -> tuple[jax.Ar
     return c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], jnp.linalg.norm(rel)
 
 
+def _ratio(a: jax.Array, d: jax.Array, at_zero: jax.Array | float) -> jax.Array:
+    """a / d clipped to [−1, 1] for a component a of a vector of length d; `at_zero` where d = 0."""
+    return jnp.where(d > 0, jnp.clip(a / jnp.where(d > 0, d, 1.0), -1.0, 1.0), at_zero)
+
+
 def _observe(
     cfg: EnvConfig,
     leader: jax.Array,
@@ -159,9 +164,9 @@ def _observe(
     e_x, e_y, dist = _in_leader_frame(c, s, target - leader[:2])  # target bearing ψ = atan2(e_y, e_x)
     f_x, f_y, dist_f = _in_leader_frame(c, s, follower[:2] - leader[:2])  # follower bearing β
     # sin/cos of the bearings straight from the frame coordinates: the same numbers as sin(atan2(y, x)) and
-    # cos(atan2(y, x)) without three transcendentals per bearing (atan2(0, 0) = 0 → (0, 1) at distance 0).
-    sin_cos = lambda y, x, d: (jnp.where(d > 0, y / jnp.where(d > 0, d, 1.0), 0.0),  # noqa: E731
-                               jnp.where(d > 0, x / jnp.where(d > 0, d, 1.0), 1.0))
+    # cos(atan2(y, x)) without three transcendentals per bearing (atan2(0, 0) = 0 → (0, 1) at distance 0);
+    # clipped because the rounded ratio can exceed 1 by an ulp.
+    sin_cos = lambda y, x, d: (_ratio(y, d, 0.0), _ratio(x, d, 1.0))  # noqa: E731
     sin_psi, cos_psi = sin_cos(e_y, e_x, dist)
     sin_beta, cos_beta = sin_cos(f_y, f_x, dist_f)
     head = jnp.stack([
@@ -271,7 +276,7 @@ class LeaderFollowerEnv:
         # cos ψ = cos(atan2(rel) − θ) = (rel · heading) / |rel|; at |rel| = 0, atan2 gives 0, so cos(−θ).
         c_th = jnp.cos(leader[2])
         ahead, _, dist = _in_leader_frame(c_th, jnp.sin(leader[2]), target - leader[:2])
-        cos_psi = jnp.where(dist > 0, ahead / jnp.where(dist > 0, dist, 1.0), c_th)
+        cos_psi = _ratio(ahead, dist, c_th)
         terms = reward_terms(
             cfg.reward, state.d_geo, d_geo, cos_psi, v, omega, state.prev_action[1],
             (gap_passed & ~state.gap_passed).astype(jnp.float32),
