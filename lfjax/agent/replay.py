@@ -79,8 +79,7 @@ class UniformReplay:
         del last
         n = obs.shape[0]
         valid = jnp.asarray(valid, bool)
-        idx = (state.insert_pos + jnp.arange(n, dtype=jnp.int32)) % self.capacity  # [n]
-        idx = jnp.where(valid, idx, self.capacity)
+        idx = self.write_slots(state, n, valid)  # [n]
         put = lambda buf, x: buf.at[idx].set(x, mode="drop")  # noqa: E731
         n_added = jnp.where(valid, n, 0).astype(jnp.int32)
         return state.replace(
@@ -91,6 +90,11 @@ class UniformReplay:
             insert_pos=(state.insert_pos + n_added) % self.capacity,
             size=jnp.minimum(state.size + n_added, self.capacity),
         )
+
+    def write_slots(self, state: ReplayState, n: int, valid: jax.Array | bool = True) -> jax.Array:
+        """The ring slots the next `n` added transitions go to → [n]; `capacity` (dropped) when not valid."""
+        idx = (state.insert_pos + jnp.arange(n, dtype=jnp.int32)) % self.capacity
+        return jnp.where(jnp.asarray(valid, bool), idx, self.capacity)
 
     def _gather(self, state: ReplayState, idx: jax.Array) -> Batch:
         obs = state.obs[idx]
@@ -192,8 +196,7 @@ class NStepReplay:
         """`base.add` plus `last` [n] bool (the transition ended its episode)."""
         if last is None:
             raise ValueError("NStepReplay.add needs last= (which transitions ended their episode)")
-        idx = (state.insert_pos + jnp.arange(obs.shape[0], dtype=jnp.int32)) % self.capacity
-        idx = jnp.where(jnp.asarray(valid, bool), idx, self.capacity)  # dropped when not valid
+        idx = self.base.write_slots(state, obs.shape[0], valid)  # the slots base.add writes
         new = self.base.add(state, obs, next_frame, action, reward, discount, valid)
         return new.replace(last=state.last.at[idx].set(jnp.asarray(last, bool), mode="drop"))
 
