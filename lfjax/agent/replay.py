@@ -112,6 +112,13 @@ class UniformReplay:
         return state
 
 
+def _first_above(cum: jax.Array, t: jax.Array) -> jax.Array:
+    """Index of the first entry of the non-decreasing `cum` [K] that exceeds t (shape of t), i.e. how many
+    entries are ≤ t. `compare_all` is one fused comparison; the default binary search is a while loop whose
+    per-iteration dispatch cost more than the ≤ 400 comparisons it saves (measured on CPU)."""
+    return jnp.searchsorted(cum, t, side="right", method="compare_all")
+
+
 class PrioritizedReplay(UniformReplay):
     """Proportional PER with stratified sampling over a fresh cumulative sum (drift-free)."""
 
@@ -144,13 +151,13 @@ class PrioritizedReplay(UniformReplay):
         blocks = state.priority.reshape(-1, k)  # [C/K, K]
         block_cum = jnp.cumsum(jnp.sum(blocks, axis=1))  # [C/K], non-decreasing: priorities are ≥ 0
         target = u * block_cum[-1]  # [B]
-        bi = jnp.clip(jnp.searchsorted(block_cum, target, side="right"), 0, blocks.shape[0] - 1)  # [B]
+        bi = jnp.clip(_first_above(block_cum, target), 0, blocks.shape[0] - 1)  # [B]
         before = jnp.where(bi > 0, block_cum[jnp.maximum(bi - 1, 0)], 0.0)  # [B] mass of the earlier blocks
         inner = jnp.cumsum(blocks[bi], axis=1)  # [B, K]
         # side='right' returns the first slot whose cumulative mass exceeds the target, so its own priority is
         # > 0; the target is kept strictly below the block's own total (rounding differs between the levels).
         rest = jnp.clip(target - before, 0.0, jnp.nextafter(inner[:, -1], 0.0))  # [B]
-        j = jax.vmap(lambda row, t: jnp.searchsorted(row, t, side="right"))(inner, rest)  # [B]
+        j = jax.vmap(_first_above)(inner, rest)  # [B]
         idx = (bi * k + jnp.minimum(j, k - 1)).astype(jnp.int32)
         # Only reachable through rounding at a block edge: fall back to the newest slot (max priority, > 0).
         newest = (state.insert_pos - 1) % self.capacity

@@ -262,16 +262,25 @@ class LeaderFollowerEnv:
             leader_hit = leader_hit | (lidar_min < params.d_coll)
         follower_hit = (f_clear < cfg.body_radius) | crosses_any(state.follower[:2], follower[:2], segments)
         robots_hit = jnp.linalg.norm(leader[:2] - follower[:2]) < 2 * cfg.body_radius
-        collision = leader_hit | follower_hit | robots_hit
 
         gap_passed = state.gap_passed | (leader[1] > params.wall_y)
         door_passed = state.door_passed | (leader[0] > geo.WORLD_SIZE)
         target, d_geo = _target_and_dgeo(cfg, leader[:2], params, gap_passed, door_passed)
         goal_distance = jnp.linalg.norm(geo.goal_position(params) - leader[:2])
-        success = (goal_distance < cfg.goal_radius) & ~collision
-        terminated = success | collision
         step_count = state.step_count + 1
-        truncated = (step_count >= cfg.max_steps) & ~terminated
+        # The outcome first (first true condition wins, so a collision beats reaching the goal, and a time-out
+        # counts only if nothing else ended the episode), then every flag from it. Why: `select` is a
+        # reduction, which XLA materialises; flags read from it stop XLA from fusing (= recomputing) the
+        # swept-collision and clearance tests into each of their consumers (measured ≈ 3× duplication).
+        outcome = jnp.select(
+            [leader_hit, follower_hit, robots_hit, goal_distance < cfg.goal_radius, step_count >= cfg.max_steps],
+            [COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS, SUCCESS, TIMEOUT],
+            RUNNING,
+        ).astype(jnp.int32)
+        success = outcome == SUCCESS
+        collision = (outcome >= COLLISION_LEADER) & (outcome <= COLLISION_ROBOTS)
+        terminated = success | collision
+        truncated = outcome == TIMEOUT
 
         # cos ψ = cos(atan2(rel) − θ) = (rel · heading) / |rel|; at |rel| = 0, atan2 gives 0, so cos(−θ).
         c_th = jnp.cos(leader[2])
@@ -283,11 +292,6 @@ class LeaderFollowerEnv:
             (door_passed & ~state.door_passed).astype(jnp.float32),
             lidar_min, f_clear, success.astype(jnp.float32), collision.astype(jnp.float32),
         )
-        outcome = jnp.select(
-            [leader_hit, follower_hit, robots_hit, success, truncated],
-            [COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS, SUCCESS, TIMEOUT],
-            RUNNING,
-        ).astype(jnp.int32)
         prev_action = jnp.stack([v, omega])
         obs = _observe(cfg, leader, follower, target, ranges, prev_action, gap_passed, door_passed, f_clear)
         info = {k: terms[k].astype(jnp.float32) for k in REWARD_TERMS}
