@@ -5,7 +5,8 @@
 Measures, on the default JAX device:
 - env steps/s of `make_training_env(EnvConfig(), frame_stack=3, num_envs=B)` (VmapEnv ∘ FrameStack ∘ AutoReset)
   stepped with uniformly random actions under the curriculum stage of episode 20,000, inside one jitted
-  `lax.scan` of K steps (steps/s = B·K / time, best of `--repeats` after a warm-up compile);
+  `lax.scan` of K steps (steps/s = B·K / time, best of `--repeats` after a warm-up compile); the actions and
+  per-step keys are drawn before the scan, so only the env stack is timed;
 - the same K-step scan of a bare vmapped `lidar_scan` over B = 4096 poses on the hard geometry (segments passed
   as traced arguments, one copy per pose, like the env's per-episode geometry; the poses move every step and
   every beam is accumulated, so XLA can neither hoist nor prune the scan), and the ratio
@@ -44,6 +45,15 @@ def _best_time(fn, *args, repeats: int) -> float:
     return best
 
 
+def _inputs(key: jax.Array, batch: int, steps: int, num_actions: int) -> tuple[jax.Array, jax.Array]:
+    """Per-step env keys [K, 2] and uniformly random actions [K, B], drawn before the timed scan: the action
+    source is the learner's business, not the env's, so its random draws stay out of the timing."""
+    k_env, k_act = jax.random.split(key)
+    keys = jax.random.split(k_env, steps)
+    actions = jax.random.randint(k_act, (steps, batch), 0, num_actions, jnp.int32)
+    return jax.block_until_ready((keys, actions))
+
+
 def bench_env(batch: int, steps: int, repeats: int, episode: int = 20_000) -> dict:
     cfg = EnvConfig()
     env = make_training_env(cfg, frame_stack=3, num_envs=batch)
@@ -52,21 +62,20 @@ def bench_env(batch: int, steps: int, repeats: int, episode: int = 20_000) -> di
     num_actions = cfg.num_actions
 
     @jax.jit
-    def run(key, state):
-        def body(carry, _):
-            state, key = carry
-            key, k_act, k_env = jax.random.split(key, 3)
-            action = jax.random.randint(k_act, (batch,), 0, num_actions, jnp.int32)
+    def run(xs, state):
+        def body(state, x):
+            k_env, action = x
             state = env.step(k_env, state, action, dist)
-            return (state, key), (state.terminated | state.truncated).sum()
+            return state, (state.terminated | state.truncated).sum()
 
-        (state, key), dones = jax.lax.scan(body, (state, key), None, length=steps)
+        state, dones = jax.lax.scan(body, state, xs)
         return state, dones.sum()
 
     key = jax.random.PRNGKey(0)
     state = jax.jit(env.reset)(key, dist)
-    t = _best_time(run, key, state, repeats=repeats)
-    _, dones = run(key, state)
+    xs = _inputs(key, batch, steps, num_actions)
+    t = _best_time(run, xs, state, repeats=repeats)
+    _, dones = run(xs, state)
     return {
         "num_envs": batch,
         "scan_steps": steps,
@@ -90,24 +99,12 @@ def _scan_time(env, batch: int, steps: int, repeats: int, dist, reset_arg) -> fl
     """Best wall time per batched step of `env` under random actions, in µs."""
 
     @jax.jit
-    def run(key, state):
-        def body(carry, _):
-            state, key = carry
-            key, k_act, k_env = jax.random.split(key, 3)
-            action = jax.random.randint(k_act, (batch,), 0, 40, jnp.int32)
-            return (env.step(k_env, state, action, dist), key), None
-
-        return jax.lax.scan(body, (state, key), None, length=steps)[0][0]
+    def run(xs, state):
+        return jax.lax.scan(lambda s, x: (env.step(x[0], s, x[1], dist), None), state, xs)[0]
 
     key = jax.random.PRNGKey(0)
     state = jax.jit(env.reset)(key, reset_arg)
-    jax.block_until_ready(run(key, state))
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(run(key, state))
-        best = min(best, time.perf_counter() - t0)
-    return 1e6 * best / steps
+    return 1e6 * _best_time(run, _inputs(key, batch, steps, 40), state, repeats=repeats) / steps
 
 
 def breakdown(batch: int, steps: int, repeats: int, episode: int = 20_000) -> dict:
