@@ -69,6 +69,7 @@ class TrainConfig:
     episodes: int = 40_000  # per seed, counted over its parallel envs
     chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
     checkpoint_every: int = 10  # chunks between checkpoints
+    snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
     success_window: int = 100  # episodes in the running success rate
 
     def __post_init__(self) -> None:
@@ -98,6 +99,7 @@ def validate(cfg: TrainConfig) -> None:
     _int("episodes", cfg.episodes, 1)
     _int("chunk_steps", cfg.chunk_steps, 1)
     _int("checkpoint_every", cfg.checkpoint_every, 1)
+    _int("snapshot_every", cfg.snapshot_every, 0)
     _int("success_window", cfg.success_window, 1)
     _int("agent.hidden", a.hidden, 1)
     _int("agent.num_layers", a.num_layers, 0)

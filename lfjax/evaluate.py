@@ -23,7 +23,8 @@ from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actio
 from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
 from lfjax.env.wrappers import FrameStack
 
-EVAL_KEY = 20_240_601  # the default fixed evaluation key
+EVAL_KEY = 20_240_601  # the default fixed evaluation key (the test set)
+VALIDATION_KEY = 7_001  # a different fixed key for choosing among policies (scripts/select_policy.py)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:

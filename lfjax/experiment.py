@@ -38,6 +38,7 @@ from lfjax.train import Carry, Learner
 RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
 CHECKPOINT_DIR = "checkpoints"
+SNAPSHOT_DIR = "snapshots"  # per seed: policy snapshots for validation-based selection
 
 
 class TrainingDiverged(RuntimeError):
@@ -264,6 +265,8 @@ def run_experiment(
             for i, s in enumerate(seeds):
                 with open(out_dir / f"seed{s}" / "log.jsonl", "a") as f:
                     f.write(_log_line(metrics, i, chunk, elapsed) + "\n")
+            if config.snapshot_every and chunk % config.snapshot_every == 0:
+                _snapshot(out_dir, seeds, learner, carry, config, metrics)
             done_all = bool(np.all(metrics["finished"]))
             if chunk % config.checkpoint_every == 0 or done_all or stop.requested:
                 mngr.save(chunk, args=_save_args(carry))
@@ -292,6 +295,19 @@ def _save_args(carry: Carry):
     import orbax.checkpoint as ocp
 
     return ocp.args.StandardSave(carry)
+
+
+def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, config: TrainConfig,
+              metrics: dict) -> None:
+    """Each still-training seed's current policy → seed<k>/snapshots/ep<episodes>.msgpack (for validation-based
+    selection, `scripts/select_policy.py`). A finished seed's params no longer change, so it writes nothing."""
+    for i, s in enumerate(seeds):
+        if int(metrics["live_steps"][i]) == 0:
+            continue
+        eps = int(metrics["episodes"][i])
+        params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
+        save_policy(out_dir / f"seed{s}" / SNAPSHOT_DIR / f"ep{eps:06d}.msgpack", params, learner.network,
+                    config.frame_stack, config.env, extra={"variant": config.name, "seed": s, "episodes": eps})
 
 
 def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, config: TrainConfig,

@@ -55,6 +55,7 @@ def test_round_trip():
         ({"episodes": 0}, "episodes"),
         ({"episodes": -5}, "episodes"),
         ({"frame_stack": 0}, "frame_stack"),
+        ({"snapshot_every": -1}, "snapshot_every"),
         ({"agent": {"gamma": 1.5}}, "agent.gamma"),
         ({"agent": {"target_update": "sometimes"}}, "agent.target_update"),
         ({"env": {"tau_delay": -1}}, "tau_delay"),

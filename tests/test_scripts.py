@@ -49,3 +49,35 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert "| full | 2 |" in (tiny_results / "table2.md").read_text()
     assert (tiny_results / "figures" / "fig3_success.png").is_file()
     assert (tiny_results / "figures" / "learning_curves.png").is_file()
+
+
+def test_snapshots_and_validation_selection(tmp_path):
+    import jax
+    import numpy as np
+
+    import lfjax
+    from lfjax.evaluate import VALIDATION_KEY
+
+    run, out = tmp_path / "run", tmp_path / "selected"
+    res = run_experiment(load_config(ROOT / "configs" / "smoke.yaml", {"episodes": 12, "snapshot_every": 1}), [0],
+                         run, progress=False)
+    snaps = sorted((run / "seed0" / "snapshots").glob("ep*.msgpack"))
+    assert len(snaps) == res.chunks  # one per chunk while the seed trains
+    # the last snapshot is the exported final policy
+    final, last = lfjax.load_policy(run / "seed0"), lfjax.load_policy(snaps[-1])
+    assert all(np.array_equal(a, b) for a, b in zip(jax.tree.leaves(final.params), jax.tree.leaves(last.params)))
+
+    r = _py("scripts/select_policy.py", "--run", str(run), "--out", str(out), "--episodes", "4")
+    assert r.returncode == 0, r.stderr[-2000:]
+    sel = json.loads((out / "seed0" / "selection.json").read_text())
+    assert len(sel["validation"]) == len(snaps) + 1 and sel["validation_key"] == VALIDATION_KEY
+    src = run / "seed0" / ("snapshots/" + sel["selected"] if sel["selected"].startswith("ep") else sel["selected"])
+    assert (out / "seed0" / "policy.msgpack").read_bytes() == src.read_bytes()
+    best = max((v["hard"] + v["generalization"]) / 2 for v in sel["validation"].values())
+    assert sel["score"] == pytest.approx(best)
+    # the vmapped, params-as-argument validation rollout agrees with the standard evaluator
+    for name in (snaps[0].name, "policy.msgpack"):
+        f = run / "seed0" / ("snapshots/" + name if name.startswith("ep") else name)
+        m = lfjax.evaluate(lfjax.load_policy(f), "hard", num_episodes=4, key=jax.random.PRNGKey(VALIDATION_KEY))
+        assert sel["validation"][name]["hard"] == pytest.approx(m["success_rate"])
+        assert sel["validation"][name]["hard_return"] == pytest.approx(m["return_mean"], rel=1e-5)
