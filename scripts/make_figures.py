@@ -158,8 +158,12 @@ def _pct(x, ci=None) -> str:
         return "–"
     s = f"{100 * x:.1f}"
     if ci:
-        s += f" [{100 * ci[0]:.0f}, {100 * ci[1]:.0f}]"
+        s += f" [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
     return s
+
+
+def _label(v: str) -> str:
+    return v if v in ORDER else f"{v} (ours)"
 
 
 def render_markdown(table: dict) -> str:
@@ -175,7 +179,7 @@ def render_markdown(table: dict) -> str:
         a = d["aggregate"]["hard"]
         p = table["paper"].get(v, {})
         t = "–" if a["time_to_goal_mean"] is None else f"{a['time_to_goal_mean']:.1f}"
-        lines.append(f"| {v} | {a['seeds']} | {_pct(a['success_rate'], a['success_rate_ci95_seeds'])} | "
+        lines.append(f"| {_label(v)} | {a['seeds']} | {_pct(a['success_rate'], a['success_rate_ci95_seeds'])} | "
                      f"{_pct(a['collision_rate'], a['collision_rate_ci95_seeds'])} | {t} | "
                      f"{a['final_distance_mean']:.2f} | {p.get('success', '–')} | {p.get('collision', '–')} | "
                      f"{p.get('time', '–')} | {p.get('final', '–')} |")
@@ -189,13 +193,15 @@ def render_markdown(table: dict) -> str:
               "| variant | easy | medium | hard | generalization | global |", "|---|---|---|---|---|---|"]
     for v, d in table["variants"].items():
         a = d["aggregate"]
-        lines.append(f"| {v} | " + " | ".join(_pct(a[g]["success_rate"], a[g]["success_rate_ci95_seeds"])
+        lines.append(f"| {_label(v)} | " + " | ".join(_pct(a[g]["success_rate"], a[g]["success_rate_ci95_seeds"])
                                              for g in GEOMETRIES) + f" | {_pct(a['global_success_rate'])} |")
     for c, m in table["controllers"].items():
         lines.append(f"| {c} (controller) | " + " | ".join(_pct(m[g]["success_rate"], m[g]["success_ci95"])
                                                            for g in GEOMETRIES)
                      + f" | {_pct(np.mean([m[g]['success_rate'] for g in GEOMETRIES]))} |")
-    lines += ["", "Paper: Full generalization 74%; vanilla DQN 68% Easy, ≈34% global; APF 0% on passage configs.", ""]
+    lines += ["", "Paper: Full generalization 74%; vanilla DQN 68% Easy, ≈34% global; APF 0% on passage configs.",
+              "(ours): our own variants aimed at generalization (issue 4 §4; configs/<name>.yaml), not rows of the "
+              "paper. Controllers: 95% Wilson interval over episodes.", ""]
     if table.get("per_plateau_episodes"):
         lines += ["## PER: episodes to 95% of the final return plateau", ""]
         for v, d in table["per_plateau_episodes"].items():
@@ -233,8 +239,9 @@ def draw_figures(table: dict, logs: dict) -> None:
     ax.set_xticks(np.arange(len(names)), names, rotation=30, ha="right")
     ax.set_ylabel("success %")
     ax.set_ylim(0, 105)
-    ax.legend(ncol=4, fontsize=8)
-    ax.set_title("Success per evaluation configuration (bars: mean over seeds; whiskers: 95% interval)")
+    ax.legend(ncol=4, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    ax.set_title("Success per evaluation configuration (mean over seeds; whiskers: 95% interval)", fontsize=9,
+                 pad=22)
     fig.tight_layout()
     fig.savefig(figs / "fig3_success.png", dpi=110)
     plt.close(fig)
@@ -253,7 +260,8 @@ def draw_figures(table: dict, logs: dict) -> None:
                 ax.axvline(b, color="k", lw=0.8, ls=":")
             ax.set(xlabel="episodes", ylabel=lab)
         axes[0].legend(fontsize=7)
-        fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: curriculum phase boundaries")
+        fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: the paper curriculum's phase "
+                     "boundaries (variants without a curriculum train on phase 3 throughout)", fontsize=9)
         fig.tight_layout()
         fig.savefig(figs / "learning_curves.png", dpi=110)
         plt.close(fig)
