@@ -268,15 +268,16 @@ class LeaderFollowerEnv:
         target, d_geo = _target_and_dgeo(cfg, leader[:2], params, gap_passed, door_passed)
         goal_distance = jnp.linalg.norm(geo.goal_position(params) - leader[:2])
         step_count = state.step_count + 1
-        # The outcome first (first true condition wins, so a collision beats reaching the goal, and a time-out
-        # counts only if nothing else ended the episode), then every flag from it. Why: `select` is a
-        # reduction, which XLA materialises; flags read from it stop XLA from fusing (= recomputing) the
-        # swept-collision and clearance tests into each of their consumers (measured ≈ 3× duplication).
-        outcome = jnp.select(
-            [leader_hit, follower_hit, robots_hit, goal_distance < cfg.goal_radius, step_count >= cfg.max_steps],
-            [COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS, SUCCESS, TIMEOUT],
-            RUNNING,
-        ).astype(jnp.int32)
+        # The outcome first, then every flag from it: a collision beats reaching the goal, and a time-out counts
+        # only if nothing else ended the episode (the later `where` wins). Why this shape: with the flags read
+        # from one outcome, XLA stops fusing (= recomputing) the swept-collision and clearance tests into each
+        # consumer (it did, ≈ 3×); and a `where` chain vectorises, where `jnp.select` reduced over a stacked
+        # [6] axis in scalar code (−15% of the bare step at 4096 envs).
+        outcome = jnp.full((), RUNNING, jnp.int32)
+        for hit, label in ((step_count >= cfg.max_steps, TIMEOUT), (goal_distance < cfg.goal_radius, SUCCESS),
+                           (robots_hit, COLLISION_ROBOTS), (follower_hit, COLLISION_FOLLOWER),
+                           (leader_hit, COLLISION_LEADER)):
+            outcome = jnp.where(hit, jnp.int32(label), outcome)
         success = outcome == SUCCESS
         collision = (outcome >= COLLISION_LEADER) & (outcome <= COLLISION_ROBOTS)
         terminated = success | collision
