@@ -86,9 +86,9 @@ def main() -> None:
         dst = out / seed_dir.name
         dst.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(sel["files"][sel["best"]], dst / POLICY_FILE)
-        for extra in ("log.jsonl", "summary.json"):
-            if (seed_dir / extra).is_file():
-                shutil.copyfile(seed_dir / extra, dst / extra)
+        # The training curve is the source run's; its summary.json is not copied (it describes the final params).
+        if (seed_dir / "log.jsonl").is_file():
+            shutil.copyfile(seed_dir / "log.jsonl", dst / "log.jsonl")
         record = {k: sel[k] for k in ("selected", "score", "validation")}
         record.update(episodes=args.episodes, validation_key=VALIDATION_KEY, settings=list(SETTINGS),
                       rule="max mean validation success over settings; ties → latest", source=str(seed_dir),
