@@ -128,19 +128,33 @@ def _target_and_dgeo(
     """Current target point [2] and d_geo [] (goal distance through the remaining milestones)."""
     gap, door, goal = geo.gap_centre(params), geo.door_centre(params), geo.goal_position(params)
     if cfg.target_mode == "goal":
-        return goal, jnp.linalg.norm(goal - pos)
-    door_to_goal = jnp.linalg.norm(goal - door)
-    d_before_gap = jnp.linalg.norm(gap - pos) + jnp.linalg.norm(door - gap) + door_to_goal
-    d_before_door = jnp.linalg.norm(door - pos) + door_to_goal
-    d_after = jnp.linalg.norm(goal - pos)
+        return goal, _length(goal - pos)
+    door_to_goal = _length(goal - door)
+    d_before_gap = _length(gap - pos) + _length(door - gap) + door_to_goal
+    d_before_door = _length(door - pos) + door_to_goal
+    d_after = _length(goal - pos)
     target = jnp.where(door_passed, goal, jnp.where(gap_passed, door, gap))
     d_geo = jnp.where(door_passed, d_after, jnp.where(gap_passed, d_before_door, d_before_gap))
     return target, d_geo
 
 
+def _length(v: jax.Array) -> jax.Array:
+    """Euclidean length of a 2-vector [2] → [], written out: `jnp.linalg.norm` lowers to a reduction, which
+    XLA's CPU backend runs as a separate library call per use (eight per step), where this fuses."""
+    return jnp.sqrt(v[0] * v[0] + v[1] * v[1])
+
+
+def _smallest(ranges: jax.Array) -> jax.Array:
+    """min over the beams [N] → [], as a chain of elementwise minimums (same reason as `_length`)."""
+    best = ranges[0]
+    for k in range(1, ranges.shape[0]):
+        best = jnp.minimum(best, ranges[k])
+    return best
+
+
 def _in_leader_frame(c: jax.Array, s: jax.Array, rel: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """A world-frame offset rel [2] in the leader's frame (heading cos c, sin s) → (x ahead, y left, |rel|)."""
-    return c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], jnp.linalg.norm(rel)
+    return c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], _length(rel)
 
 
 def _ratio(a: jax.Array, d: jax.Array, at_zero: jax.Array | float) -> jax.Array:
@@ -225,9 +239,9 @@ class LeaderFollowerEnv:
         info = {k: jnp.zeros((), jnp.float32) for k in REWARD_TERMS}
         info.update(
             outcome=jnp.zeros((), jnp.int32),
-            lidar_min=jnp.min(ranges),
+            lidar_min=_smallest(ranges),
             follower_clearance=f_clear,
-            goal_distance=jnp.linalg.norm(geo.goal_position(params) - leader[:2]),
+            goal_distance=_length(geo.goal_position(params) - leader[:2]),
         )
         return EnvState(
             leader=leader, follower=follower, delay_buffer=buffer, delay_head=head, follower_errors=errors,
@@ -254,19 +268,19 @@ class LeaderFollowerEnv:
 
         segments = geo.wall_segments(params)
         ranges = self._scan(leader, segments)  # [num_beams]
-        lidar_min = jnp.min(ranges)
+        lidar_min = _smallest(ranges)
         l_clear = clearance(leader[:2], segments)
         f_clear = clearance(follower[:2], segments)
         leader_hit = (l_clear < cfg.body_radius) | crosses_any(state.leader[:2], leader[:2], segments)
         if cfg.collision_mode == "lidar":
             leader_hit = leader_hit | (lidar_min < params.d_coll)
         follower_hit = (f_clear < cfg.body_radius) | crosses_any(state.follower[:2], follower[:2], segments)
-        robots_hit = jnp.linalg.norm(leader[:2] - follower[:2]) < 2 * cfg.body_radius
+        robots_hit = _length(leader[:2] - follower[:2]) < 2 * cfg.body_radius
 
         gap_passed = state.gap_passed | (leader[1] > params.wall_y)
         door_passed = state.door_passed | (leader[0] > geo.WORLD_SIZE)
         target, d_geo = _target_and_dgeo(cfg, leader[:2], params, gap_passed, door_passed)
-        goal_distance = jnp.linalg.norm(geo.goal_position(params) - leader[:2])
+        goal_distance = _length(geo.goal_position(params) - leader[:2])
         step_count = state.step_count + 1
         # The outcome first, then every flag from it: a collision beats reaching the goal, and a time-out counts
         # only if nothing else ended the episode (the later `where` wins). Why this shape: with the flags read
