@@ -133,7 +133,8 @@ def main() -> None:
                 continue
             per_seed[seed_dir.name] = evaluate_cached(f"{v}_{seed_dir.name}", lambda p=seed_dir: lfjax.load_policy(p),
                                                       _file_hash(pf), args.episodes)
-            if (seed_dir / "log.jsonl").is_file():
+            # A validation-selected seed (selection.json) carries its source run's log: that curve is drawn once.
+            if (seed_dir / "log.jsonl").is_file() and not (seed_dir / "selection.json").is_file():
                 logs.setdefault(v, {})[seed_dir.name] = read_log(seed_dir / "log.jsonl")
         if per_seed:
             table["variants"][v] = {"per_seed": per_seed, "aggregate": aggregate(per_seed)}
