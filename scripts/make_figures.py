@@ -247,20 +247,25 @@ def draw_figures(table: dict, logs: dict) -> None:
     fig.savefig(figs / "fig3_success.png", dpi=110)
     plt.close(fig)
 
-    if logs:
-        fig, axes = plt.subplots(1, 2, figsize=(12, 3.8))
-        for v, seeds in logs.items():
-            grid = np.linspace(0, max(max(r["episodes"] for r in lg) for lg in seeds.values()), 200)
-            for ax, key in zip(axes, ("success_window", "return_window")):
-                ys = np.array([np.interp(grid, [r["episodes"] for r in lg], [r[key] for r in lg])
-                               for lg in seeds.values()])
-                line, = ax.plot(grid, ys.mean(0), label=f"{v} ({len(seeds)} seeds)")
-                ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
-        for ax, lab in zip(axes, ("success (last 100 episodes)", "return (last 100 episodes)")):
-            for b in (10_000, 30_000):
-                ax.axvline(b, color="k", lw=0.8, ls=":")
-            ax.set(xlabel="episodes", ylabel=lab)
-        axes[0].legend(fontsize=7)
+    groups = [(title, {v: lg for v, lg in logs.items() if (v in ORDER) == paper})
+              for title, paper in (("the paper's variants", True), ("ours", False))]
+    groups = [(title, g) for title, g in groups if g]
+    if groups:
+        # One row per group, so the paper-protocol rows are not drawn over by our variants' curves.
+        fig, rows = plt.subplots(len(groups), 2, figsize=(12, 3.8 * len(groups)), squeeze=False)
+        for (title, group), axes in zip(groups, rows):
+            for v, seeds in group.items():
+                grid = np.linspace(0, max(max(r["episodes"] for r in lg) for lg in seeds.values()), 200)
+                for ax, key in zip(axes, ("success_window", "return_window")):
+                    ys = np.array([np.interp(grid, [r["episodes"] for r in lg], [r[key] for r in lg])
+                                   for lg in seeds.values()])
+                    line, = ax.plot(grid, ys.mean(0), label=f"{v} ({len(seeds)} seeds)")
+                    ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
+            for ax, lab in zip(axes, ("success (last 100 episodes)", "return (last 100 episodes)")):
+                for boundary in (10_000, 30_000):
+                    ax.axvline(boundary, color="k", lw=0.8, ls=":")
+                ax.set(xlabel="episodes", ylabel=lab, title=title)
+            axes[0].legend(fontsize=7)
         fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: the paper curriculum's phase "
                      "boundaries (variants without a curriculum train on phase 3 throughout)", fontsize=9)
         fig.tight_layout()
