@@ -20,7 +20,6 @@ import dataclasses
 import json
 import math
 import signal
-import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -33,6 +32,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
 from lfjax.policy import POLICY_FILE, save_policy
+from lfjax.provenance import git_commit
 from lfjax.train import Carry, Learner
 
 RUN_FILE = "run.json"
@@ -64,14 +64,6 @@ def parse_seeds(text: str) -> list[int]:
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seed lists a seed twice: {text!r}")
     return seeds
-
-
-def _git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                              cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
-    except Exception:  # noqa: BLE001
-        return "unknown"
 
 
 def seed_mesh(num_seeds: int) -> NamedSharding:
@@ -227,11 +219,11 @@ def run_experiment(
         _truncate_logs(out_dir, seeds, chunk)
         # A resume is bit-identical only under the same compiled code: record which code continued the run.
         meta = json.loads((out_dir / RUN_FILE).read_text())
-        meta.setdefault("resumes", []).append({"chunk": chunk, "git_commit": _git_commit(), "jax": jax.__version__,
+        meta.setdefault("resumes", []).append({"chunk": chunk, "git_commit": git_commit(), "jax": jax.__version__,
                                                "command": command, "time": time.ctime()})
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
-        meta = {"config": to_dict(config), "seeds": seeds, "git_commit": _git_commit(), "command": command,
+        meta = {"config": to_dict(config), "seeds": seeds, "git_commit": git_commit(), "command": command,
                 "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "started": time.ctime()}
         (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))

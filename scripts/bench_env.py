@@ -23,7 +23,6 @@ import datetime
 import json
 import os
 import pathlib
-import subprocess
 import time
 
 import jax
@@ -31,6 +30,7 @@ import jax.numpy as jnp
 
 from lfjax.env import EnvConfig, GeometryDistribution, LeaderFollowerEnv, curriculum, eval_params, geometry, lidar
 from lfjax.env.wrappers import AutoReset, AutoResetState, FrameStack, VmapEnv, make_training_env
+from lfjax.provenance import git_commit, package_dirty
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -151,13 +151,6 @@ def bench_lidar(batch: int, steps: int, repeats: int) -> dict:
             "us_per_batched_scan": 1e6 * t / steps, "segments": "hard, traced, one copy per pose"}
 
 
-def _git(*args: str) -> str | None:
-    try:
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "results" / "bench_env.json"))
@@ -196,8 +189,8 @@ def main() -> None:
         "platform": jax.default_backend(),
         "cpu_count": os.cpu_count(),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "git_commit": _git("rev-parse", "HEAD"),
-        "git_dirty_lfjax": bool(_git("status", "--porcelain", "lfjax")),  # uncommitted changes to the package
+        "git_commit": git_commit(),
+        "git_dirty_lfjax": package_dirty(),  # uncommitted changes to the package
     }
     path = pathlib.Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -12,7 +12,6 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import time
 from pathlib import Path
 
@@ -23,6 +22,7 @@ import optax
 from lfjax.agent.dqn import dqn_loss, update_target
 from lfjax.config import load_config
 from lfjax.experiment import over_seeds
+from lfjax.provenance import git_commit
 from lfjax.train import Learner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -153,10 +153,7 @@ def main() -> None:
     # 40k episodes at L steps each take 40k·L env steps = 40k·L/num_envs vector steps.
     minutes = {f"L{L}": round(config.episodes * L / e * fused_ms / 1e3 / 60, 1) for L in (150, 190, 500)}
     minutes5 = {f"L{L}": round(config.episodes * L / e * fused5_ms / 1e3 / 60, 1) for L in (150, 190, 500)}
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    except Exception:  # noqa: BLE001
-        commit = "unknown"
+    commit = git_commit()
     out = {
         "compile_s": round(compile_s, 2),
         "compile_s_5seeds": round(compile5_s, 2),

@@ -58,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import lfjax
     from lfjax.evaluate import EVAL_KEY
+    from lfjax.provenance import git_commit
 
     key = jax.random.PRNGKey(EVAL_KEY if args.key is None else args.key)
     results = {}
@@ -76,11 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         Path(args.run) / f"eval_{args.geometry}.json" if args.run else
         Path("results") / f"eval_{args.controller}_{args.geometry}.json")
     out.parent.mkdir(parents=True, exist_ok=True)
-    import subprocess
-
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                            cwd=Path(__file__).resolve().parents[1]).stdout.strip()
-    payload = {"command": "python scripts/evaluate.py " + " ".join(argv or sys.argv[1:]), "git_commit": commit,
+    payload = {"command": "python scripts/evaluate.py " + " ".join(argv or sys.argv[1:]), "git_commit": git_commit(),
                "episodes": args.episodes, "key": EVAL_KEY if args.key is None else args.key, "results": results}
     out.write_text(json.dumps(payload, indent=1) + "\n")
     print(f"wrote {out}")

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import subprocess
 import time
 from pathlib import Path
 
@@ -112,6 +111,7 @@ def main() -> None:
 
     import lfjax
     from lfjax.baselines import APFController, RandomPolicy, WaypointController
+    from lfjax.provenance import git_commit
 
     runs = RESULTS / "runs"
     variants = [v for v in ORDER if (runs / v).is_dir()] + sorted(
@@ -121,8 +121,7 @@ def main() -> None:
     table = {"variants": {}, "controllers": {}, "paper": PAPER, "episodes": args.episodes,
              "command": f"python scripts/make_figures.py --episodes {args.episodes}"
                         + (f" --results {args.results}" if Path(args.results) != ROOT / "results" else ""),
-             "git_commit": subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                          cwd=ROOT).stdout.strip(),
+             "git_commit": git_commit(),
              "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     logs = {}
     for v in variants:

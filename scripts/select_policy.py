@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 from pathlib import Path
 
 import jax
@@ -28,6 +27,7 @@ from lfjax.env.env import SUCCESS
 from lfjax.evaluate import VALIDATION_KEY, episode_distribution, rollout_episodes
 from lfjax.experiment import SNAPSHOT_DIR
 from lfjax.policy import POLICY_FILE, Policy, load_policy
+from lfjax.provenance import git_commit
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = ("hard", "generalization")
@@ -80,7 +80,7 @@ def main() -> None:
     seed_dirs = sorted(p for p in run.glob("seed*") if p.is_dir())
     if not seed_dirs:
         raise SystemExit(f"--run {run}: no seed<k>/ directories")
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    commit = git_commit()
     for seed_dir in seed_dirs:
         sel = select_seed(seed_dir, args.episodes)
         dst = out / seed_dir.name
