@@ -86,9 +86,10 @@ def read_log(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
-def plateau_episode(log: list[dict], frac: float = 0.95) -> int | None:
+def plateau_episode(log: list[dict], frac: float = 0.95) -> dict | None:
     """First episode count at which the running return reaches `frac` of its final plateau (mean of the last
-    10% of chunks), measured from the initial return."""
+    10% of chunks), measured from the initial return; with both returns, so a plateau at a failing level (a
+    seed that never learns reaches it at once) reads as what it is."""
     ret = np.array([r["return_window"] for r in log], float)
     eps = np.array([r["episodes"] for r in log])
     if ret.size < 10:
@@ -97,7 +98,8 @@ def plateau_episode(log: list[dict], frac: float = 0.95) -> int | None:
     start = ret[0]
     level = start + frac * (final - start)
     hit = np.flatnonzero(ret >= level) if final >= start else np.flatnonzero(ret <= level)
-    return int(eps[hit[0]]) if hit.size else None
+    return {"episode": int(eps[hit[0]]) if hit.size else None,
+            "start_return": round(float(start), 1), "plateau_return": round(float(final), 1)}
 
 
 def main() -> None:
@@ -203,9 +205,10 @@ def render_markdown(table: dict) -> str:
               "(ours): our own variants aimed at generalization (issue 4 §4; configs/<name>.yaml), not rows of the "
               "paper. Controllers: 95% Wilson interval over episodes.", ""]
     if table.get("per_plateau_episodes"):
-        lines += ["## PER: episodes to 95% of the final return plateau", ""]
+        lines += ["## PER: episodes to 95% of the final return plateau (return of the first chunk → mean of the last 10%)", ""]
         for v, d in table["per_plateau_episodes"].items():
-            lines.append(f"- {v}: " + ", ".join(f"{s}: {e}" for s, e in d.items()))
+            lines.append(f"- {v}: " + ", ".join(
+                f"{s}: {e['episode']} (return {e['start_return']} → {e['plateau_return']})" for s, e in d.items() if e))
         lines.append("")
     return "\n".join(lines)
 
