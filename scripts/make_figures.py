@@ -273,6 +273,33 @@ def draw_figures(table: dict, logs: dict) -> None:
         fig.tight_layout()
         fig.savefig(figs / "learning_curves.png", dpi=110)
         plt.close(fig)
+        plot_q_values(groups, figs / "q_values.png")
+
+
+def plot_q_values(groups: list, path: Path) -> None:
+    """Mean replayed Q per chunk (median over seeds, band: min–max) against the best training return any of
+    these runs reached, so a value function above every reachable return shows as what it is."""
+    import matplotlib.pyplot as plt
+
+    best = max(r["return_window"] for _, g in groups for seeds in g.values() for lg in seeds.values() for r in lg)
+    fig, axes = plt.subplots(1, len(groups), figsize=(6 * len(groups), 3.6), squeeze=False)
+    for (title, group), ax in zip(groups, axes[0]):
+        for v, seeds in group.items():
+            grid = np.linspace(0, max(max(r["episodes"] for r in lg) for lg in seeds.values()), 200)
+            ys = np.array([np.interp(grid, [r["episodes"] for r in lg if r["updated"]],
+                                     [r["q_mean"] for r in lg if r["updated"]]) for lg in seeds.values()])
+            line, = ax.plot(grid, np.median(ys, 0), label=f"{v} ({len(seeds)} seeds)")
+            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
+        ax.axhline(best, color="k", lw=0.8, ls="--", label=f"best training return window ({best:.0f})")
+        for boundary in (10_000, 30_000) if any(v in ORDER for v in group) else ():
+            ax.axvline(boundary, color="k", lw=0.8, ls=":")  # the paper curriculum's phases
+        ax.set(xlabel="episodes", ylabel="mean Q over replayed batches", title=title)
+        ax.legend(fontsize=7)
+    fig.suptitle("Value estimates (median over seeds, band: min–max); a return above the dashed line was never "
+                 "reached in training; dotted: the curriculum's phase boundaries", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

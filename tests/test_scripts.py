@@ -49,6 +49,9 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert "| full | 2 |" in (tiny_results / "table2.md").read_text()
     assert (tiny_results / "figures" / "fig3_success.png").is_file()
     assert (tiny_results / "figures" / "learning_curves.png").is_file()
+    assert (tiny_results / "figures" / "q_values.png").is_file()
+    for e in table["per_plateau_episodes"]["full"].values():  # a plateau says where it started and ended
+        assert e is None or set(e) == {"episode", "start_return", "plateau_return"}
 
 
 def test_snapshots_and_validation_selection(tmp_path):
