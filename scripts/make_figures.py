@@ -286,8 +286,11 @@ def plot_q_values(groups: list, path: Path) -> None:
     for (title, group), ax in zip(groups, axes[0]):
         for v, seeds in group.items():
             grid = np.linspace(0, max(max(r["episodes"] for r in lg) for lg in seeds.values()), 200)
-            ys = np.array([np.interp(grid, [r["episodes"] for r in lg if r["updated"]],
-                                     [r["q_mean"] for r in lg if r["updated"]]) for lg in seeds.values()])
+            learned = [[r for r in lg if r["updated"]] for lg in seeds.values()]  # Q exists once updates start
+            ys = np.array([np.interp(grid, [r["episodes"] for r in lg], [r["q_mean"] for r in lg])
+                           for lg in learned if lg])
+            if not ys.size:
+                continue
             line, = ax.plot(grid, np.median(ys, 0), label=f"{v} ({len(seeds)} seeds)")
             ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
         ax.axhline(best, color="k", lw=0.8, ls="--", label=f"best training return window ({best:.0f})")
