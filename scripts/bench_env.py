@@ -12,13 +12,18 @@ Measures, on the default JAX device:
   every beam is accumulated, so XLA can neither hoist nor prune the scan), and the ratio
   time(env step) / time(LiDAR scan);
 - with `--breakdown`, the time per batched step of the stack with parts removed (AutoReset's reset, FrameStack,
-  both), to show where the time goes.
+  both), to show where the time goes;
+- with `--trig-bound`, the bare step and the full stack traced with `jnp.sin/cos/arctan2/sinc` each replaced
+  by one cheap elementwise op (wrong physics, otherwise the same program): a lower bound on what a
+  trigonometry-free formulation (heading carried as (cos, sin), rotations by precomputed or polynomial
+  factors) could cost. Not an env anyone should run; it sizes a redesign before anyone builds it.
 Writes the numbers with the jax version, device, CPU count, date and git commit to `--out`.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import json
 import os
@@ -151,6 +156,39 @@ def bench_lidar(batch: int, steps: int, repeats: int) -> dict:
             "us_per_batched_scan": 1e6 * t / steps, "segments": "hard, traced, one copy per pose"}
 
 
+@contextlib.contextmanager
+def _trig_free():
+    """While tracing inside this block, jnp's sin, cos, arctan2 and sinc are one multiply-add each."""
+    saved = jnp.sin, jnp.cos, jnp.arctan2, jnp.sinc
+    jnp.sin, jnp.cos = (lambda x: 0.5 * x), (lambda x: 1.0 - x)
+    jnp.arctan2, jnp.sinc = (lambda y, x: y - x), (lambda x: 1.0 - x)
+    try:
+        yield
+    finally:
+        jnp.sin, jnp.cos, jnp.arctan2, jnp.sinc = saved
+
+
+def trig_bound(batch: int, steps: int, repeats: int, episode: int = 20_000) -> dict:
+    """µs per batched step of the bare step and the full stack, real and with trigonometry made free, the
+    two interleaved (real, free, real) so a drift of the machine shows."""
+    cfg = EnvConfig()
+    st = curriculum.stage(curriculum.CurriculumConfig(), episode)
+    dist = GeometryDistribution(curriculum.stage_base(st), st.strength)
+    params = jax.vmap(dist.sample)(jax.random.split(jax.random.PRNGKey(2), batch))
+    stacks = {
+        "bare_env_step": lambda: _scan_time(VmapEnv(LeaderFollowerEnv(cfg), batch, batched_params=True), batch,
+                                            steps, repeats, params, params),
+        "full_stack": lambda: _scan_time(make_training_env(cfg, 3, batch), batch, steps, repeats, dist, dist),
+    }
+    out = {}
+    for name, timed in stacks.items():
+        real = timed()
+        with _trig_free():
+            free = timed()
+        out[name] = {"real_us": min(real, timed()), "trig_free_us": free}
+    return {"num_envs": batch, "us_per_batched_step": out}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "results" / "bench_env.json"))
@@ -159,6 +197,7 @@ def main() -> None:
     ap.add_argument("--lidar-batch", type=int, default=4096)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--breakdown", action="store_true", help="also time the stack with parts removed")
+    ap.add_argument("--trig-bound", action="store_true", help="also time bare step and stack with free trigonometry")
     args = ap.parse_args()
 
     envs = []
@@ -178,9 +217,16 @@ def main() -> None:
         parts = breakdown(args.lidar_batch, args.steps, args.repeats)
         for k, v in parts["us_per_batched_step"].items():
             print(f"  time per batched step, {k:24s} {v:9.1f} us")
+    bound = None
+    if args.trig_bound:
+        bound = trig_bound(args.lidar_batch, args.steps, args.repeats)
+        for k, v in bound["us_per_batched_step"].items():
+            print(f"  {k:14s} real {v['real_us']:8.1f} us ({v['real_us'] / lid['us_per_batched_scan']:.2f}x the scan), "
+                  f"trigonometry free {v['trig_free_us']:8.1f} us ({v['trig_free_us'] / lid['us_per_batched_scan']:.2f}x)")
     out = {
         "env": envs,
         "breakdown": parts,
+        "trig_free_bound": bound,
         "lidar": lid,
         "env_step_over_lidar": ratio,
         "targets": {"steps_per_s_at_4096": 5e5, "env_step_over_lidar_max": 3.0},
