@@ -102,6 +102,13 @@ def plateau_episode(log: list[dict], frac: float = 0.95) -> dict | None:
             "start_return": round(float(start), 1), "plateau_return": round(float(final), 1)}
 
 
+def first_episode_at(log: list[dict], level: float = 0.8) -> int | None:
+    """First episode count at which the training success over the last 100 episodes reaches `level`; None if
+    it never does. A second reading of "how fast", one a seed that never learns cannot pass."""
+    hit = [r["episodes"] for r in log if r["success_window"] >= level]
+    return hit[0] if hit else None
+
+
 def main() -> None:
     global RESULTS
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -147,6 +154,8 @@ def main() -> None:
         if v in logs:
             per_claim[v] = {s: plateau_episode(lg) for s, lg in logs[v].items()}
     table["per_plateau_episodes"] = per_claim
+    table["per_episodes_to_80pct_success"] = {v: {s: first_episode_at(lg) for s, lg in logs[v].items()}
+                                              for v in per_claim}
 
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "table2.json").write_text(json.dumps(table, indent=1) + "\n")
@@ -209,6 +218,9 @@ def render_markdown(table: dict) -> str:
         for v, d in table["per_plateau_episodes"].items():
             lines.append(f"- {v}: " + ", ".join(
                 f"{s}: {e['episode']} (return {e['start_return']} → {e['plateau_return']})" for s, e in d.items() if e))
+        lines += ["", "Episodes until the training success over the last 100 episodes first reaches 80% (– = never):", ""]
+        for v, d in table["per_episodes_to_80pct_success"].items():
+            lines.append(f"- {v}: " + ", ".join(f"{s}: {'–' if e is None else e}" for s, e in d.items()))
         lines.append("")
     return "\n".join(lines)
 

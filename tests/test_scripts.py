@@ -52,6 +52,7 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert (tiny_results / "figures" / "q_values.png").is_file()
     for e in table["per_plateau_episodes"]["full"].values():  # a plateau says where it started and ended
         assert e is None or set(e) == {"episode", "start_return", "plateau_return"}
+    assert set(table["per_episodes_to_80pct_success"]["full"]) == {"seed0", "seed1"}
 
 
 def test_snapshots_and_validation_selection(tmp_path):
