@@ -77,6 +77,21 @@ for name, r in rows.items():
     print(f"{name:<28}" + "".join(f"{100 * r[g]:>15.1f}%" for g in GEOMETRIES))
 
 # %% [markdown]
+# ## The paper's Table 2 (Hard) beside ours
+# The paper's numbers are printed as the paper gives them (`table2.json` → `paper`); ours are the mean over
+# seeds with the 95% bootstrap interval across seeds.
+
+# %%
+if table_path.is_file():
+    print(f"{'variant':<20}{'seeds':>6}{'ours: Hard success':>28}{'paper: Hard success':>22}")
+    for v, d in table["variants"].items():
+        hard = d["aggregate"]["hard"]
+        ci = hard["success_rate_ci95_seeds"] or [hard["success_rate"]] * 2
+        paper = table["paper"].get(v, {}).get("success")
+        print(f"{v:<20}{hard['seeds']:>6}{100 * hard['success_rate']:>12.1f}% [{100 * ci[0]:5.1f}, {100 * ci[1]:5.1f}]"
+              f"{'–' if paper is None else f'{paper:.1f}%':>22}")
+
+# %% [markdown]
 # ## Fig. 3: success per evaluation configuration
 
 # %%
