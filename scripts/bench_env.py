@@ -158,7 +158,7 @@ def bench_lidar(batch: int, steps: int, repeats: int) -> dict:
 
 @contextlib.contextmanager
 def _trig_free():
-    """While tracing inside this block, jnp's sin, cos, arctan2 and sinc are one multiply-add each."""
+    """While tracing inside this block, jnp's sin, cos, arctan2 and sinc are one cheap elementwise op each."""
     saved = jnp.sin, jnp.cos, jnp.arctan2, jnp.sinc
     jnp.sin, jnp.cos = (lambda x: 0.5 * x), (lambda x: 1.0 - x)
     jnp.arctan2, jnp.sinc = (lambda y, x: y - x), (lambda x: 1.0 - x)
