@@ -33,7 +33,7 @@ import time
 import jax
 import jax.numpy as jnp
 
-from lfjax.env import EnvConfig, GeometryDistribution, LeaderFollowerEnv, curriculum, eval_params, geometry, lidar
+from lfjax.env import EnvConfig, EnvParams, GeometryDistribution, LeaderFollowerEnv, curriculum, eval_params, geometry, lidar
 from lfjax.env.wrappers import AutoReset, AutoResetState, FrameStack, VmapEnv, make_training_env
 from lfjax.provenance import git_commit, package_dirty
 
@@ -112,12 +112,17 @@ def _scan_time(env, batch: int, steps: int, repeats: int, dist, reset_arg) -> fl
     return 1e6 * _best_time(run, _inputs(key, batch, steps, 40), state, repeats=repeats) / steps
 
 
+def _stage_geometries(batch: int, episode: int) -> tuple[GeometryDistribution, EnvParams]:
+    """The curriculum's geometry distribution at `episode` and `batch` fixed geometries drawn from it."""
+    st = curriculum.stage(curriculum.CurriculumConfig(), episode)
+    dist = GeometryDistribution(curriculum.stage_base(st), st.strength)
+    return dist, jax.vmap(dist.sample)(jax.random.split(jax.random.PRNGKey(2), batch))
+
+
 def breakdown(batch: int, steps: int, repeats: int, episode: int = 20_000) -> dict:
     """Wall time per batched step of the training stack and of stacks with parts removed (best of `repeats`)."""
     cfg = EnvConfig()
-    st = curriculum.stage(curriculum.CurriculumConfig(), episode)
-    dist = GeometryDistribution(curriculum.stage_base(st), st.strength)
-    params = jax.vmap(dist.sample)(jax.random.split(jax.random.PRNGKey(2), batch))
+    dist, params = _stage_geometries(batch, episode)
     base = LeaderFollowerEnv(cfg)
     out = {
         "full_stack": _scan_time(make_training_env(cfg, 3, batch), batch, steps, repeats, dist, dist),
@@ -172,9 +177,7 @@ def trig_bound(batch: int, steps: int, repeats: int, episode: int = 20_000) -> d
     """µs per batched step of the bare step and the full stack, real and with trigonometry made free, the
     two interleaved (real, free, real) so a drift of the machine shows."""
     cfg = EnvConfig()
-    st = curriculum.stage(curriculum.CurriculumConfig(), episode)
-    dist = GeometryDistribution(curriculum.stage_base(st), st.strength)
-    params = jax.vmap(dist.sample)(jax.random.split(jax.random.PRNGKey(2), batch))
+    dist, params = _stage_geometries(batch, episode)
     stacks = {
         "bare_env_step": lambda: _scan_time(VmapEnv(LeaderFollowerEnv(cfg), batch, batched_params=True), batch,
                                             steps, repeats, params, params),
