@@ -22,8 +22,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
-ORDER = ["full", "no_dueling", "no_per", "no_stacking", "no_golden_ratio", "vanilla_dqn", "no_layernorm",
-         "no_curriculum", "full_goal_target"]
+ORDER = ["full", "full_beta1", "no_dueling", "no_per", "no_stacking", "no_golden_ratio", "vanilla_dqn",
+         "no_layernorm", "no_curriculum", "full_goal_target"]  # every run of the paper's protocol
+# Protocol runs that are not rows of the paper: experiments that test an explanation of a paper row.
+DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule what breaks it?"}
 CONTROLLERS = ("waypoint", "apf", "random")
 # The paper's own numbers (Table 2, Hard; §5.2), shown beside ours for comparison — never used as ours.
 PAPER = {
@@ -150,7 +152,7 @@ def main() -> None:
         table["controllers"][c] = evaluate_cached(c, make, "controller", args.episodes)
     # The PER claim: episodes to the reward plateau, with and without PER.
     per_claim = {}
-    for v in ("full", "no_per"):
+    for v in ("full", "full_beta1", "no_per"):
         if v in logs:
             per_claim[v] = {s: plateau_episode(lg) for s, lg in logs[v].items()}
     table["per_plateau_episodes"] = per_claim
@@ -174,7 +176,7 @@ def _pct(x, ci=None) -> str:
 
 
 def _label(v: str) -> str:
-    return v if v in ORDER else f"{v} (ours)"
+    return f"{v} (diagnostic)" if v in DIAGNOSTIC else v if v in ORDER else f"{v} (ours)"
 
 
 def render_markdown(table: dict) -> str:
@@ -212,7 +214,8 @@ def render_markdown(table: dict) -> str:
                      + f" | {_pct(np.mean([m[g]['success_rate'] for g in GEOMETRIES]))} |")
     lines += ["", "Paper: Full generalization 74%; vanilla DQN 68% Easy, ≈34% global; APF 0% on passage configs.",
               "(ours): our own variants aimed at generalization (issue 4 §4; configs/<name>.yaml), not rows of the "
-              "paper. Controllers: 95% Wilson interval over episodes.", ""]
+              "paper. Controllers: 95% Wilson interval over episodes."]
+    lines += [f"(diagnostic) {v}: {why}" for v, why in DIAGNOSTIC.items() if v in table["variants"]] + [""]
     if table.get("per_plateau_episodes"):
         lines += ["## PER: episodes to 95% of the final return plateau (return of the first chunk → mean of the last 10%)", ""]
         for v, d in table["per_plateau_episodes"].items():
@@ -262,7 +265,7 @@ def draw_figures(table: dict, logs: dict) -> None:
     plt.close(fig)
 
     groups = [(title, {v: lg for v, lg in logs.items() if (v in ORDER) == paper})
-              for title, paper in (("the paper's variants", True), ("ours", False))]
+              for title, paper in (("the paper's protocol", True), ("ours", False))]
     groups = [(title, g) for title, g in groups if g]
     if groups:
         # One row per group, so the paper-protocol rows are not drawn over by our variants' curves.
