@@ -279,12 +279,13 @@ def draw_figures(table: dict, logs: dict) -> None:
                     line, = ax.plot(grid, ys.mean(0), label=f"{v} ({len(seeds)} seeds)")
                     ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
             for ax, lab in zip(axes, ("success (last 100 episodes)", "return (last 100 episodes)")):
-                for boundary in (10_000, 30_000):
-                    ax.axvline(boundary, color="k", lw=0.8, ls=":")
+                for boundary in (10_000, 30_000) if any(v in ORDER for v in group) else ():
+                    ax.axvline(boundary, color="k", lw=0.8, ls=":")  # the paper curriculum's phases
                 ax.set(xlabel="episodes", ylabel=lab, title=title)
             axes[0].legend(fontsize=7)
         fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: the paper curriculum's phase "
-                     "boundaries (variants without a curriculum train on phase 3 throughout)", fontsize=9)
+                     "boundaries, drawn for the paper-protocol rows (variants without a curriculum train on phase 3 throughout)",
+                     fontsize=9)
         fig.tight_layout()
         fig.savefig(figs / "learning_curves.png", dpi=110)
         plt.close(fig)
