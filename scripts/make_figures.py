@@ -236,7 +236,7 @@ def draw_figures(table: dict, logs: dict) -> None:
 
     figs = RESULTS / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    names = list(table["variants"]) + [f"{c} (ctrl)" for c in table["controllers"]]
+    names = [_label(v) for v in table["variants"]] + [f"{c} (ctrl)" for c in table["controllers"]]
     fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(names)), 3.6))
     width = 0.8 / len(GEOMETRIES)
     for j, g in enumerate(GEOMETRIES):
