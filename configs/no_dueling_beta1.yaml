@@ -1,0 +1,9 @@
+# No Dueling with PER's β = 1 throughout (instead of 0.4 → 1.0): the diagnostic that compares the plain Q head
+# with the dueling head (full_beta1) once the β schedule, which breaks both Full and No Dueling here, is out of
+# the way (README, "No Dueling, Hard 27.0% vs 71.2%"). Everything else is the paper protocol.
+inherit: paper.yaml
+name: no_dueling_beta1
+agent:
+  dueling: false
+replay:
+  beta_start: 1.0
