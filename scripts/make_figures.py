@@ -284,8 +284,8 @@ def draw_figures(table: dict, logs: dict) -> None:
                     ax.axvline(boundary, color="k", lw=0.8, ls=":")  # the paper curriculum's phases
                 ax.set(xlabel="episodes", ylabel=lab, title=title)
             axes[0].legend(fontsize=7)
-        fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: the paper curriculum's phase "
-                     "boundaries, drawn for the paper-protocol rows (variants without a curriculum train on phase 3 throughout)",
+        fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: the paper curriculum's phase boundaries,\n"
+                     "drawn for the paper-protocol rows (variants without a curriculum train on phase 3 throughout)",
                      fontsize=9)
         fig.tight_layout()
         fig.savefig(figs / "learning_curves.png", dpi=110)
