@@ -112,6 +112,22 @@ def first_episode_at(log: list[dict], level: float = 0.8) -> int | None:
     return hit[0] if hit else None
 
 
+def phase_summary(log: list[dict]) -> dict:
+    """Per curriculum phase of one training log: the best training success window (and the episode count of
+    its chunk), the median over the phase of each chunk's mean replayed Q (chunks that updated), and the final
+    window. The per-seed phase tables of the run READMEs are these numbers."""
+    out = {}
+    for phase in sorted({r["phase"] for r in log}):
+        rows = [r for r in log if r["phase"] == phase]
+        best = max(rows, key=lambda r: r["success_window"])
+        q = [r["q_mean"] for r in rows if r.get("updated", 0) > 0]
+        out[str(phase)] = {"best_success_window": round(best["success_window"], 3), "best_at_episode": best["episodes"],
+                           "median_q": round(float(np.median(q)), 1) if q else None,
+                           "episodes": [rows[0]["episodes"], rows[-1]["episodes"]]}
+    return {"phases": out, "final_success_window": round(log[-1]["success_window"], 3),
+            "first_80pct_episode": first_episode_at(log)}
+
+
 def main() -> None:
     global RESULTS
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -159,6 +175,7 @@ def main() -> None:
     table["per_plateau_episodes"] = per_claim
     table["per_episodes_to_80pct_success"] = {v: {s: first_episode_at(lg) for s, lg in logs[v].items()}
                                               for v in per_claim}
+    table["training_phases"] = {v: {s: phase_summary(lg) for s, lg in logs[v].items()} for v in logs if v in ORDER}
 
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "table2.json").write_text(json.dumps(table, indent=1) + "\n")
@@ -178,6 +195,13 @@ def _pct(x, ci=None) -> str:
 
 def _label(v: str) -> str:
     return f"{v} (diagnostic)" if v in DIAGNOSTIC else v if v in ORDER else f"{v} (ours)"
+
+
+def _phase_cell(p: dict | None) -> str:
+    if p is None:
+        return "–"
+    q = "–" if p["median_q"] is None else f"{p['median_q']:.0f}"
+    return f"{_pct(p['best_success_window'])}% (ep {p['best_at_episode'] / 1000:.1f}k), Q {q}"
 
 
 def render_markdown(table: dict) -> str:
@@ -225,6 +249,20 @@ def render_markdown(table: dict) -> str:
         lines += ["", "Episodes until the training success over the last 100 episodes first reaches 80% (– = never):", ""]
         for v, d in table["per_episodes_to_80pct_success"].items():
             lines.append(f"- {v}: " + ", ".join(f"{s}: {'–' if e is None else e}" for s, e in d.items()))
+        lines.append("")
+    if table.get("training_phases"):
+        lines += ["## Training per curriculum phase (paper-protocol runs)", "",
+                  "Per seed and phase, from `seed<k>/log.jsonl`: the best training success window (last 100 "
+                  "episodes) with the episode count where it occurred, and the median over the phase of the mean "
+                  "replayed Q per chunk. Final: the last window. First 80%: the episode count of the first window at 80% or "
+                  "more.", "",
+                  "| variant | seed | phase 1 | phase 2 | phase 3 | final window | first 80% |", "|---|---|---|---|---|---|---|"]
+        for v, d in table["training_phases"].items():
+            for s, ps in d.items():
+                cells = [_phase_cell(ps["phases"].get(phase)) for phase in ("1", "2", "3")]
+                first = ps["first_80pct_episode"]
+                lines.append(f"| {_label(v)} | {s} | " + " | ".join(cells) + f" | {_pct(ps['final_success_window'])}% | "
+                             + ("never" if first is None else f"{first / 1000:.1f}k") + " |")
         lines.append("")
     return "\n".join(lines)
 

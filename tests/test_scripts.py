@@ -53,6 +53,25 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     for e in table["per_plateau_episodes"]["full"].values():  # a plateau says where it started and ended
         assert e is None or set(e) == {"episode", "start_return", "plateau_return"}
     assert set(table["per_episodes_to_80pct_success"]["full"]) == {"seed0", "seed1"}
+    assert set(table["training_phases"]["full"]) == {"seed0", "seed1"}
+
+
+def test_phase_summary_reads_each_phase_of_a_log():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_figures", ROOT / "scripts" / "make_figures.py")
+    mf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mf)
+    log = [{"phase": 1, "episodes": 100, "success_window": 0.1, "q_mean": 5.0, "updated": 0},  # warm-up: no Q
+           {"phase": 1, "episodes": 200, "success_window": 0.3, "q_mean": 50.0, "updated": 10},
+           {"phase": 1, "episodes": 300, "success_window": 0.2, "q_mean": 70.0, "updated": 10},
+           {"phase": 2, "episodes": 400, "success_window": 0.9, "q_mean": 90.0, "updated": 10},
+           {"phase": 2, "episodes": 500, "success_window": 0.6, "q_mean": 80.0, "updated": 10}]
+    s = mf.phase_summary(log)
+    assert s["phases"]["1"] == {"best_success_window": 0.3, "best_at_episode": 200, "median_q": 60.0,
+                                "episodes": [100, 300]}
+    assert s["phases"]["2"]["best_at_episode"] == 400 and s["phases"]["2"]["median_q"] == 85.0
+    assert "3" not in s["phases"] and s["final_success_window"] == 0.6 and s["first_80pct_episode"] == 400
 
 
 def test_snapshots_and_validation_selection(tmp_path):
