@@ -6,12 +6,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from lfjax.env.kinematics import unicycle_step, wrap_angle
 
 SETTINGS = settings(max_examples=40, deadline=None)
+PI32 = float(np.float32(math.pi))
 step = jax.jit(unicycle_step, static_argnames=("dt",))
 
 
@@ -45,6 +46,7 @@ def test_full_circle_returns_home_in_many_steps():
 @SETTINGS
 @given(x=st.floats(-5, 5), y=st.floats(-5, 5), th=st.floats(-math.pi, math.pi), v=st.floats(0.0, 1.0),
        w=st.floats(-2.0, 2.0), dt=st.floats(0.01, 1.0))
+@example(x=0.0, y=0.0, th=2.1415926535897927, v=0.0, w=1.0, dt=1.0)  # θ + ω·dt = π: wraps to float32's −π
 def test_matches_closed_form(x, y, th, v, w, dt):
     out = np.asarray(unicycle_step(pose(x, y, th), jnp.float32(v), jnp.float32(w), dt), np.float64)
     if abs(w) < 1e-3:  # reference: straight line (midpoint) for tiny ω, arc otherwise
@@ -53,8 +55,9 @@ def test_matches_closed_form(x, y, th, v, w, dt):
     else:
         ref = [x + v / w * (math.sin(th + w * dt) - math.sin(th)), y - v / w * (math.cos(th + w * dt) - math.cos(th))]
     np.testing.assert_allclose(out[:2], ref, atol=2e-4)
-    # Heading wrapped into [−π, π), equal to θ + ω·dt modulo 2π.
-    assert -math.pi <= out[2] < math.pi + 1e-6
+    # Heading wrapped into [−π, π), equal to θ + ω·dt modulo 2π; the bounds are float32's π (above the real π
+    # by 9e-8), which a heading that lands on ±π rounds to.
+    assert -PI32 <= out[2] < PI32 + 1e-6
     assert abs(math.remainder(out[2] - (th + w * dt), 2 * math.pi)) < 1e-4
     # The chord of the arc: |Δp| = 2 (v/ω) sin(ω dt / 2) (→ v·dt as ω → 0).
     chord = v * dt if abs(w) < 1e-6 else abs(2 * v / w * math.sin(w * dt / 2))
