@@ -114,8 +114,8 @@ def first_episode_at(log: list[dict], level: float = 0.8) -> int | None:
 
 def phase_summary(log: list[dict]) -> dict:
     """Per curriculum phase of one training log: the best training success window (and the episode count of
-    its chunk), the median over the phase of each chunk's mean replayed Q (chunks that updated), and the final
-    window. The per-seed phase tables of the run READMEs are these numbers."""
+    its chunk) and the median over the phase of each chunk's mean replayed Q (chunks that updated); then the
+    final window and the first 80% window. The per-seed phase tables of the run READMEs are these numbers."""
     out = {}
     for phase in sorted({r["phase"] for r in log}):
         rows = [r for r in log if r["phase"] == phase]
