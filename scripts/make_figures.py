@@ -318,8 +318,7 @@ def draw_figures(table: dict, logs: dict) -> None:
                     line, = ax.plot(grid, ys.mean(0), label=f"{v} ({len(seeds)} seeds)")
                     ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
             for ax, lab in zip(axes, ("success (last 100 episodes)", "return (last 100 episodes)")):
-                for boundary in (10_000, 30_000) if any(v in ORDER for v in group) else ():
-                    ax.axvline(boundary, color="k", lw=0.8, ls=":")  # the paper curriculum's phases
+                _mark_phases(ax, group)
                 ax.set(xlabel="episodes", ylabel=lab, title=title)
             axes[0].legend(fontsize=7)
         fig.suptitle("Learning curves (mean over seeds, band: min–max); dotted: the paper curriculum's phase boundaries,\n"
@@ -329,6 +328,13 @@ def draw_figures(table: dict, logs: dict) -> None:
         fig.savefig(figs / "learning_curves.png", dpi=110)
         plt.close(fig)
         plot_q_values(groups, figs / "q_values.png")
+
+
+def _mark_phases(ax, group: dict) -> None:
+    """Dotted lines at the paper curriculum's phase boundaries, on a plot of paper-protocol rows only."""
+    if any(v in ORDER for v in group):
+        for boundary in (10_000, 30_000):
+            ax.axvline(boundary, color="k", lw=0.8, ls=":")
 
 
 def plot_q_values(groups: list, path: Path) -> None:
@@ -349,8 +355,7 @@ def plot_q_values(groups: list, path: Path) -> None:
             line, = ax.plot(grid, np.median(ys, 0), label=f"{v} ({len(seeds)} seeds)")
             ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.15)
         ax.axhline(best, color="k", lw=0.8, ls="--", label=f"best training return window ({best:.0f})")
-        for boundary in (10_000, 30_000) if any(v in ORDER for v in group) else ():
-            ax.axvline(boundary, color="k", lw=0.8, ls=":")  # the paper curriculum's phases
+        _mark_phases(ax, group)
         ax.set(xlabel="episodes", ylabel="mean Q over replayed batches", title=title)
         ax.legend(fontsize=7)
     fig.suptitle("Value estimates (median over seeds, band: min–max); a return above the dashed line was never "
