@@ -332,8 +332,11 @@ def draw_figures(table: dict, logs: dict) -> None:
 
 def _mark_phases(ax, group: dict) -> None:
     """Dotted lines at the paper curriculum's phase boundaries, on a plot of paper-protocol rows only."""
+    from lfjax.config import load_config
+
     if any(v in ORDER for v in group):
-        for boundary in (10_000, 30_000):
+        curriculum = load_config(ROOT / "configs" / "paper.yaml").curriculum
+        for boundary in (curriculum.phase1_end, curriculum.phase2_end):
             ax.axvline(boundary, color="k", lw=0.8, ls=":")
 
 
