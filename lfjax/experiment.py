@@ -32,7 +32,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
 from lfjax.policy import POLICY_FILE, save_policy
-from lfjax.provenance import git_commit
+from lfjax.provenance import git_commit, host_cpu
 from lfjax.train import Carry, Learner
 
 RUN_FILE = "run.json"
@@ -217,14 +217,15 @@ def run_experiment(
             raise ValueError(f"checkpoint {str(out_dir / CHECKPOINT_DIR / str(chunk))!r} is corrupt or unreadable: "
                              f"{type(err).__name__}: {str(err)[:300]}") from None
         _truncate_logs(out_dir, seeds, chunk)
-        # A resume is bit-identical only under the same compiled code: record which code continued the run.
+        # A resume is bit-identical only under the same compiled code on the same kind of CPU: record both.
         meta = json.loads((out_dir / RUN_FILE).read_text())
         meta.setdefault("resumes", []).append({"chunk": chunk, "git_commit": git_commit(), "jax": jax.__version__,
-                                               "command": command, "time": time.ctime()})
+                                               "cpu": host_cpu(), "command": command, "time": time.ctime()})
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
         meta = {"config": to_dict(config), "seeds": seeds, "git_commit": git_commit(), "command": command,
-                "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "started": time.ctime()}
+                "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "cpu": host_cpu(),
+                "started": time.ctime()}
         (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
         carry = init(keys)

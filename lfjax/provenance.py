@@ -1,7 +1,10 @@
-"""Where a result came from: the git state of the checkout, recorded in every JSON the scripts write."""
+"""Where a result came from: the git state of the checkout, recorded in every JSON the scripts write, and the
+host CPU, recorded in every run record (XLA compiles for the host's vector units, so float results, and with
+them whole training runs, are bit-identical only on the same kind of CPU)."""
 
 from __future__ import annotations
 
+import platform
 import subprocess
 from pathlib import Path
 
@@ -26,3 +29,15 @@ def package_dirty(path: str | Path | None = None) -> bool | None:
     d = Path(path) if path is not None else _PACKAGE_DIR
     status = _git(d, "status", "--porcelain", ".")
     return None if status is None else bool(status)
+
+
+def host_cpu() -> str:
+    """The CPU model and its AVX extensions, e.g. "AMD EPYC; avx avx2 avx512f" (Linux; else the machine type)."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return platform.machine() or "unknown"
+    fields = dict(line.split(":", 1) for line in info.splitlines()[:40] if ":" in line)
+    fields = {k.strip(): v.strip() for k, v in fields.items()}
+    avx = sorted(f for f in fields.get("flags", "").split() if f.startswith("avx"))
+    return "; ".join(x for x in (fields.get("model name", platform.machine()), " ".join(avx)) if x) or "unknown"

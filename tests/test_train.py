@@ -16,6 +16,7 @@ import pytest
 import lfjax
 from lfjax.config import load_config
 from lfjax.experiment import TrainingDiverged, over_seeds, params_hash, run_experiment
+from lfjax.provenance import host_cpu
 from lfjax.train import Learner, make_train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,6 +91,8 @@ def test_resume_in_process_is_bit_identical(tmp_path, smoke):
     assert log_b == list(range(1, full.chunks + 1))
     resumes = json.loads((tmp_path / "b" / "run.json").read_text())["resumes"]
     assert [r["chunk"] for r in resumes] == [3] and resumes[0]["git_commit"]  # which code continued the run
+    run = json.loads((tmp_path / "b" / "run.json").read_text())
+    assert run["cpu"] == resumes[0]["cpu"] == host_cpu() != "unknown"  # and on which kind of CPU
 
 
 def _wait_for(pred, timeout=240):
