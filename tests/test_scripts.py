@@ -1,6 +1,7 @@
 """The reproduction scripts run end to end on a tiny trained run."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -104,3 +105,26 @@ def test_snapshots_and_validation_selection(tmp_path):
         m = lfjax.evaluate(lfjax.load_policy(f), "hard", num_episodes=4, key=jax.random.PRNGKey(VALIDATION_KEY))
         assert sel["validation"][name]["hard"] == pytest.approx(m["success_rate"])
         assert sel["validation"][name]["hard_return"] == pytest.approx(m["return_mean"], rel=1e-5)
+
+
+def test_train_queue_trains_lands_and_skips(tmp_path):
+    """scripts/train_queue.sh: trains a variant, lands it with its evaluation, skips it once landed, and starts
+    nothing new once STOP exists."""
+    env = {**os.environ, "RUNS_DIR": str(tmp_path / "runs"), "RESULTS_DIR": str(tmp_path / "results"),
+           "SEEDS": "0..0", "EVAL_EPISODES": "3", "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
+
+    def queue(*variants):
+        return subprocess.run(["bash", "scripts/train_queue.sh", *variants], capture_output=True, text=True,
+                              timeout=600, cwd=ROOT, env=env)
+
+    r = queue("smoke")
+    assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
+    landed = tmp_path / "results" / "smoke"
+    assert {p.name for p in (landed / "seed0").iterdir()} == {"policy.msgpack", "log.jsonl", "summary.json"}
+    assert json.loads((landed / "run.json").read_text())["command"].endswith("--no-progress")
+    assert json.loads((landed / "eval_all.json").read_text())["results"]["seed0"]["hard"]["num_episodes"] == 3
+    assert "smoke: landed already, skipped" in queue("smoke").stdout
+    (tmp_path / "runs" / "STOP").touch()
+    r = queue("quick")
+    assert r.returncode == 0 and "STOP present: not starting quick" in r.stdout
+    assert not (tmp_path / "runs" / "quick").exists()
