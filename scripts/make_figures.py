@@ -22,11 +22,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
+# Every run of the paper's protocol, in table order.
 ORDER = ["full", "full_beta1", "no_dueling", "no_dueling_beta1", "no_per", "no_stacking", "no_golden_ratio",
-         "vanilla_dqn", "no_layernorm", "no_curriculum", "full_goal_target"]  # every run of the paper's protocol
+         "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm", "no_curriculum", "full_goal_target"]
 # Protocol runs that are not rows of the paper: experiments that test an explanation of a paper row.
 DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule what breaks it?",
-              "no_dueling_beta1": "No Dueling with β = 1 throughout: the plain head against full_beta1's dueling head"}
+              "no_dueling_beta1": "No Dueling with β = 1 throughout: the plain head against full_beta1's dueling head",
+              "vanilla_dqn_no_layernorm": "vanilla DQN without LayerNorm: is our LayerNorm trunk why vanilla DQN "
+                                          "beats the paper's?"}
 CONTROLLERS = ("waypoint", "apf", "random")
 # The paper's own numbers (Table 2, Hard; §5.2), shown beside ours for comparison — never used as ours.
 PAPER = {

@@ -31,6 +31,8 @@ def test_variants_differ_from_paper_only_where_named():
         "vanilla_dqn": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update", "replay.prioritized"},
         "full_beta1": {"replay.beta_start"},
         "no_dueling_beta1": {"agent.dueling", "replay.beta_start"},
+        "vanilla_dqn_no_layernorm": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update",
+                                     "replay.prioritized", "agent.layer_norm"},
     }
     for name, fields in expect.items():
         diff = config_diff(paper, to_dict(load_config(f"configs/{name}.yaml")))
