@@ -15,6 +15,8 @@
 # (the run saves a checkpoint and exits; the next call of this script resumes it).
 set -uo pipefail
 cd "$(dirname "$0")/.."
+# The README's install makes .venv; use it unless a virtual environment is active already.
+if [[ -z "${VIRTUAL_ENV:-}" && -f .venv/bin/activate ]]; then . .venv/bin/activate; fi
 RUNS_DIR="${RUNS_DIR:-/work/runs}"
 RESULTS_DIR="${RESULTS_DIR:-results/runs}"
 SEEDS="${SEEDS:-0..2}"
