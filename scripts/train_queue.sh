@@ -8,11 +8,11 @@
 # `configs/<variant>.yaml` for SEEDS into $RUNS_DIR/<variant> (with --resume if a run record is there); when every
 # seed has its summary.json (the run finished), copy the policies, logs, summaries, config and run record into
 # $RESULTS_DIR/<variant>/ and evaluate them (EVAL_EPISODES per geometry). Committing stays manual.
-# Defaults: RUNS_DIR=/work/runs (checkpoints, hundreds of MB), RESULTS_DIR=results/runs, SEEDS=0..2,
+# Defaults: RUNS_DIR=/work/runs (checkpoints, 50–150 MB each), RESULTS_DIR=results/runs, SEEDS=0..2,
 # EVAL_EPISODES=500.
 #
 # To stop at a session end: `touch $RUNS_DIR/STOP` (no new variant starts), then `pkill -TERM -f scripts/run.py`
-# (the run saves a checkpoint and exits; the next call of this script resumes it).
+# (the run saves a checkpoint and exits; the next call of this script on this machine resumes it).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 # The README's install makes .venv; use it unless a virtual environment is active already.

@@ -89,9 +89,9 @@ def test_resume_in_process_is_bit_identical(tmp_path, smoke):
     assert _final_hashes(tmp_path / "a", [0]) == _final_hashes(tmp_path / "b", [0])
     log_b = [json.loads(ln)["chunk"] for ln in (tmp_path / "b" / "seed0" / "log.jsonl").read_text().splitlines()]
     assert log_b == list(range(1, full.chunks + 1))
-    resumes = json.loads((tmp_path / "b" / "run.json").read_text())["resumes"]
-    assert [r["chunk"] for r in resumes] == [3] and resumes[0]["git_commit"]  # which code continued the run
     run = json.loads((tmp_path / "b" / "run.json").read_text())
+    resumes = run["resumes"]
+    assert [r["chunk"] for r in resumes] == [3] and resumes[0]["git_commit"]  # which code continued the run
     assert run["cpu"] == resumes[0]["cpu"] == host_cpu() != "unknown"  # and on which kind of CPU
 
 
