@@ -57,7 +57,32 @@ class ExplorationConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class PQNConfig:
+    """The parallel Q(λ) learner (`algorithm: pqn`, `lfjax.agent.pqn`): ε-greedy rollouts of `rollout_steps`
+    vector steps over `num_envs` envs, Q(λ) returns, then `epochs` passes of `minibatches` minibatches. No
+    replay buffer, no target network. The network and γ come from `agent`."""
+
+    total_env_steps: int = 3_000_000  # the training budget per seed, in env steps (rounded up to whole rollouts)
+    rollout_steps: int = 32  # T: vector steps per rollout
+    lam: float = 0.9  # λ of the Q(λ) return (0: one-step Q-learning targets, 1: Monte-Carlo up to the rollout end)
+    epochs: int = 2  # passes over each rollout
+    minibatches: int = 8  # per epoch; a minibatch holds num_envs · rollout_steps / minibatches transitions
+    optimizer: str = "radam"  # "radam" | "adam"
+    lr: float = 3e-4  # initial learning rate
+    lr_final: float = 0.0  # decayed linearly to this over all gradient steps (= lr: constant)
+    max_grad_norm: float = 10.0  # global-norm gradient clipping
+    eps_start: float = 1.0  # ε-greedy exploration: eps_start → eps_end linearly over
+    eps_end: float = 0.05
+    eps_decay_fraction: float = 0.3  # this fraction of total_env_steps, then eps_end
+
+
+ALGORITHMS = ("dqn", "pqn")
+
+
+@dataclasses.dataclass(frozen=True)
 class TrainConfig:
+    algorithm: str = "dqn"  # "dqn": lfjax.train (the paper's learner); "pqn": lfjax.agent.pqn
+    pqn: PQNConfig = dataclasses.field(default_factory=PQNConfig)  # used when algorithm is "pqn"
     env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
     curriculum: CurriculumConfig = dataclasses.field(default_factory=CurriculumConfig)
     agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)
@@ -66,7 +91,7 @@ class TrainConfig:
     name: str = "full"
     frame_stack: int = 3
     num_envs: int = 12
-    episodes: int = 40_000  # per seed, counted over its parallel envs
+    episodes: int = 40_000  # DQN's budget per seed, counted over its parallel envs (PQN: pqn.total_env_steps)
     chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
     checkpoint_every: int = 10  # chunks between checkpoints
     snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
@@ -133,6 +158,35 @@ def validate(cfg: TrainConfig) -> None:
     if e.eps_end > e.eps_start:
         _fail("exploration.eps_end", f"≤ exploration.eps_start = {e.eps_start} (the schedule decays)", e.eps_end)
     _int("exploration.eps_decay_episodes", e.eps_decay_episodes, 1)
+    if cfg.algorithm not in ALGORITHMS:
+        _fail("algorithm", f"one of {list(ALGORITHMS)}", cfg.algorithm)
+    _validate_pqn(cfg)
+
+
+def _validate_pqn(cfg: TrainConfig) -> None:
+    p = cfg.pqn
+    _int("pqn.rollout_steps", p.rollout_steps, 1)
+    _int("pqn.epochs", p.epochs, 1)
+    _int("pqn.minibatches", p.minibatches, 1)
+    rollout = cfg.num_envs * p.rollout_steps
+    if rollout % p.minibatches:
+        _fail("pqn.minibatches", f"a divisor of num_envs · pqn.rollout_steps = {rollout}", p.minibatches)
+    _int("pqn.total_env_steps", p.total_env_steps, 1)
+    if p.total_env_steps >= 2**31 - rollout:
+        _fail("pqn.total_env_steps", f"< 2^31 − num_envs · pqn.rollout_steps = {2**31 - rollout} (int32 counters)",
+              p.total_env_steps)
+    _real("pqn.lam", p.lam, 0, 1, False, False)
+    if p.optimizer not in ("adam", "radam"):
+        _fail("pqn.optimizer", "one of ['adam', 'radam']", p.optimizer)
+    _real("pqn.lr", p.lr, 0, 1, True, False)
+    _real("pqn.lr_final", p.lr_final, 0, p.lr, False, False)
+    _real("pqn.max_grad_norm", p.max_grad_norm, 0, math.inf, True, True)
+    _real("pqn.eps_start", p.eps_start, 0, 1, False, False)
+    _real("pqn.eps_end", p.eps_end, 0, p.eps_start, False, False)
+    _real("pqn.eps_decay_fraction", p.eps_decay_fraction, 0, 1, True, False)
+    if cfg.algorithm == "pqn" and cfg.chunk_steps % p.rollout_steps:
+        _fail("chunk_steps", f"a multiple of pqn.rollout_steps = {p.rollout_steps} (a chunk is whole rollouts)",
+              cfg.chunk_steps)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -223,5 +277,5 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
     return out
 
 
-__all__ = ["AgentConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "ReplayConfig", "RewardConfig",
-           "TrainConfig", "config_diff", "from_dict", "load_config", "to_dict"]
+__all__ = ["AgentConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
+           "RewardConfig", "TrainConfig", "config_diff", "from_dict", "load_config", "to_dict"]

@@ -11,7 +11,9 @@ a fresh full-strength randomised geometry per episode from the key).
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import jax
@@ -22,6 +24,7 @@ from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
 from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
 from lfjax.env.wrappers import FrameStack
+from lfjax.policy import Policy
 
 EVAL_KEY = 20_240_601  # the default fixed evaluation key (the test set)
 VALIDATION_KEY = 7_001  # a different fixed key for choosing among policies (scripts/select_policy.py)
@@ -54,25 +57,40 @@ def _action_table_name(policy: Any) -> str:
     raise ValueError(f"policy.actions matches none of the action tables {sorted(ACTION_TABLES)}")
 
 
-def rollout_episodes(
-    policy: Any, dist: geo.GeometryDistribution, num_episodes: int, key: jax.Array, env_config: EnvConfig
-) -> dict[str, jax.Array]:
-    """Run `num_episodes` episodes to their end in one compiled while-loop → per-episode arrays."""
-    frame_stack = int(getattr(policy, "frame_stack", 1))
-    env = FrameStack(LeaderFollowerEnv(env_config), frame_stack)
-    privileged = bool(getattr(policy, "privileged", False))
-    geo_key, act_key = jax.random.split(key)
+def _policy_program(policy: Any) -> tuple[Any, Callable, Any]:
+    """(cache key, act(policy_params, obs, env_state, params, key) -> [B], policy_params) for a policy.
 
-    def act(obs, state, params, k):
-        if privileged:
-            return policy.act_with_state(obs, state.inner, params, k)
-        return policy.act(obs)
+    A learned `Policy` is keyed by its network's shape and passes its parameters as an argument, so every
+    policy of one architecture shares one compiled rollout. Anything else (controllers, custom objects) is
+    keyed by the object itself (the cache holds it, so the key stays unique)."""
+    if isinstance(policy, Policy):
+        net = policy.network
+        return (("q_network", net), lambda p, obs, state, params, k: jnp.argmax(net.apply(p, obs), -1).astype(jnp.int32),
+                policy.params)
+    if bool(getattr(policy, "privileged", False)):
+        return ("object", policy), lambda p, obs, state, params, k: policy.act_with_state(obs, state.inner, params, k), None
+    return ("object", policy), lambda p, obs, state, params, k: policy.act(obs), None
+
+
+_TRACES = [0]  # how many rollout programs have been traced (the compile-cache test reads it)
+
+
+@functools.lru_cache(maxsize=32)
+def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_config: EnvConfig, num_episodes: int
+                      ) -> Callable:
+    """One jitted rollout per (policy architecture, frame stack, env config, episode count); the policy's
+    parameters, the geometry distribution and the keys are its arguments. `act` rides along uncompared:
+    within one key every `act` computes the same function of its arguments."""
+    del policy_key  # only the cache compares it
+    with jax.ensure_compile_time_eval():  # the env's constant tables stay concrete if called under a trace
+        env = FrameStack(LeaderFollowerEnv(env_config), frame_stack)
+    n = num_episodes
 
     @jax.jit
-    def run(geo_key, act_key):
-        params = jax.vmap(dist.sample)(jax.random.split(geo_key, num_episodes))
-        state = jax.vmap(env.reset)(jax.random.split(geo_key, num_episodes), params)
-        n = num_episodes
+    def run(policy_params, dist, geo_key, act_key):
+        _TRACES[0] += 1  # runs at trace time only
+        params = jax.vmap(dist.sample)(jax.random.split(geo_key, n))
+        state = jax.vmap(env.reset)(jax.random.split(geo_key, n), params)
         carry0 = dict(
             state=state, t=jnp.zeros((), jnp.int32), key=act_key,
             done=jnp.zeros((n,), bool), outcome=jnp.zeros((n,), jnp.int32),
@@ -85,7 +103,7 @@ def rollout_episodes(
 
         def body(c):
             k, k_act = jax.random.split(c["key"])
-            a = act(c["state"].obs, c["state"], params, k_act)
+            a = act(policy_params, c["state"].obs, c["state"], params, k_act)
             s = jax.vmap(env.step, in_axes=(None, 0, 0, 0))(k, c["state"], a, params)
             live = ~c["done"]
             ended = live & (s.terminated | s.truncated)
@@ -100,7 +118,35 @@ def rollout_episodes(
         c = jax.lax.while_loop(cond, body, carry0)
         return {k: c[k] for k in ("outcome", "steps", "final_distance", "ret")} | {"params": params}
 
-    return run(geo_key, act_key)
+    return run
+
+
+class _Uncompared:
+    """Wraps a callable so that the cache key ignores it (equal to any other `_Uncompared`)."""
+
+    def __init__(self, fn: Callable):
+        self.fn = fn
+
+    def __call__(self, *args):
+        return self.fn(*args)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Uncompared)
+
+    def __hash__(self) -> int:
+        return 0
+
+
+def rollout_episodes(
+    policy: Any, dist: geo.GeometryDistribution, num_episodes: int, key: jax.Array, env_config: EnvConfig
+) -> dict[str, jax.Array]:
+    """Run `num_episodes` episodes to their end in one compiled while-loop → per-episode arrays. The program
+    is compiled once per policy architecture, env config and episode count, then reused."""
+    frame_stack = int(getattr(policy, "frame_stack", 1))
+    policy_key, act, policy_params = _policy_program(policy)
+    run = _compiled_rollout(policy_key, _Uncompared(act), frame_stack, env_config, num_episodes)
+    geo_key, act_key = jax.random.split(key)
+    return run(policy_params, dist, geo_key, act_key)
 
 
 def summarize(outcome: np.ndarray, steps: np.ndarray, final_distance: np.ndarray, dt: float) -> dict[str, Any]:

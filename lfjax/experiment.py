@@ -1,5 +1,6 @@
-"""The host-side training loop: compiled chunks of `Learner.chunk`, vmapped over seeds and sharded over the
-visible devices, with logs, a progress bar, orbax checkpoints of the whole carry, resume and signals.
+"""The host-side training loop, one for every learner (`lfjax.learner`): compiled chunks of `learner.chunk`,
+vmapped over seeds and sharded over the visible devices, with logs, a progress bar, orbax checkpoints of the
+whole carry, resume and signals.
 
 Only at chunk boundaries does anything come back to the host: per-chunk metrics (one JSONL line per seed),
 the progress bar, and every `checkpoint_every` chunks a checkpoint. SIGTERM/SIGINT finish the running
@@ -31,9 +32,9 @@ import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
+from lfjax.learner import Learner, make_learner
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import git_commit, host_cpu
-from lfjax.train import Carry, Learner
 
 RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
@@ -83,7 +84,7 @@ def _tree_hash(tree: Any) -> str:
     return h.hexdigest()
 
 
-def params_hash(carry: Carry, seed_index: int | None = None) -> str:
+def params_hash(carry: Any, seed_index: int | None = None) -> str:
     """SHA-256 of the online parameters (of one seed, or of all)."""
     params = carry.train.params
     if seed_index is not None:
@@ -96,7 +97,7 @@ class RunResult:
     status: str  # "finished" | "interrupted"
     chunks: int
     out_dir: Path
-    carry: Carry
+    carry: Any
 
 
 class _StopFlag:
@@ -195,7 +196,7 @@ def run_experiment(
     """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`. `max_chunks` stops early (tests)."""
     out_dir = Path(out_dir)
     prepare_out_dir(out_dir, config, seeds, resume)
-    learner = Learner(config)
+    learner = make_learner(config)
     sharding = seed_mesh(len(seeds))
     keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
     init = jax.jit(over_seeds(learner.init, len(seeds)), out_shardings=sharding)
@@ -236,7 +237,8 @@ def run_experiment(
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=config.episodes, unit="ep", desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
+        unit = {"episodes": "ep", "env_steps": "step"}.get(learner.budget_metric, learner.budget_metric)
+        bar = tqdm(total=learner.budget, unit=unit, desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
                    dynamic_ncols=True)
     t0, last_saved, status = time.time(), chunk, "finished"
     steps_before = int(np.min(np.asarray(carry.env_steps)))
@@ -266,8 +268,7 @@ def run_experiment(
                 mngr.wait_until_finished()
                 last_saved = chunk
             if bar is not None:
-                eps_now = int(np.mean(metrics["episodes"]))
-                bar.n = min(eps_now, config.episodes)
+                bar.n = min(int(np.mean(metrics[learner.budget_metric])), learner.budget)
                 sps = np.sum(metrics["live_steps"]) * config.num_envs / max(time.time() - t_chunk, 1e-9)
                 bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
                                 success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}")
@@ -284,13 +285,13 @@ def run_experiment(
     return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
 
 
-def _save_args(carry: Carry):
+def _save_args(carry: Any):
     import orbax.checkpoint as ocp
 
     return ocp.args.StandardSave(carry)
 
 
-def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, config: TrainConfig,
+def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, config: TrainConfig,
               metrics: dict) -> None:
     """Each still-training seed's current policy → seed<k>/snapshots/ep<episodes>.msgpack (for validation-based
     selection, `scripts/select_policy.py`). A finished seed's params no longer change, so it writes nothing."""
@@ -303,7 +304,7 @@ def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, c
                     config.frame_stack, config.env, extra={"variant": config.name, "seed": s, "episodes": eps})
 
 
-def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, config: TrainConfig,
+def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, config: TrainConfig,
             wall_s: float, env_steps: int) -> None:
     """Write each seed's final policy file and a summary."""
     for i, s in enumerate(seeds):
@@ -313,7 +314,7 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Carry, con
         summary = {
             "seed": s, "episodes": int(carry.episodes[i]), "env_steps": int(carry.env_steps[i]),
             "updates": int(carry.train.updates[i]), "params_sha256": params_hash(carry, i),
-            "success_window": float(np.sum(carry.recent_success[i]) / config.success_window),
+            "success_window": float(np.sum(carry.env_state.recent_success[i]) / config.success_window),
             "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,
         }
         (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))

@@ -1,20 +1,19 @@
 """The whole learner, top to bottom: Dueling Double DQN + PER + frame stacking on the curriculum, as one
 `jax.lax.scan` over vector steps, `vmap`-pable over seeds.
 
-    train = make_train(config)               # pure: key -> final Carry
-    final = jax.jit(jax.vmap(train))(keys)   # several seeds in one compiled program
+    learner = Learner(config)                # or lfjax.learner.make_learner(config), for any algorithm
+    carry, metrics = learner.chunk(learner.init(key))   # pure; jax.vmap over seeds
 
 One vector step (all inside the scan carry, nothing decided in Python):
     curriculum stage from the seed's global episode count → ε-greedy actions from the online network →
     12 env steps with auto-reset (new geometry drawn from the stage) → replay add (at max priority) →
     PER sample → Double-DQN update (Huber × importance weights, Adam, clip) → priority update →
-    soft target update → episode bookkeeping.
-The host-side loop (chunks, logs, checkpoints, resume) lives in `lfjax.experiment`.
+    soft target update. The episode bookkeeping is the env stack's (`wrappers.EpisodeStats`).
+The host-side loop (chunks, logs, checkpoints, resume) lives in `lfjax.experiment`; `lfjax.learner.make_train`
+runs any learner to its budget in one program.
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -22,14 +21,13 @@ import optax
 from flax import struct
 
 from lfjax.agent.dqn import TrainState, dqn_loss, epsilon_greedy, linear_schedule, make_optimizer, update_target
-from lfjax.agent.networks import QNetwork
+from lfjax.agent.networks import QNetwork, network_from_config
 from lfjax.agent.replay import NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
 from lfjax.config import TrainConfig
 from lfjax.env import curriculum as cur
-from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
 from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
-from lfjax.env.wrappers import make_training_env
+from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, make_training_env
 
 
 @struct.dataclass
@@ -38,21 +36,12 @@ class Carry:
 
     train: TrainState
     replay: ReplayState
-    env_state: Any  # FrameStackState batched over num_envs
+    env_state: EpisodeStatsState  # batched over num_envs, with the episode bookkeeping
     key: jax.Array
     env_steps: jax.Array  # [] int32 transitions collected
-    episodes: jax.Array  # [] int32 episodes finished (over all envs); drives the curriculum
-    ep_return: jax.Array  # [E] running return of each env's current episode
-    ep_length: jax.Array  # [E] int32
-    recent_success: jax.Array  # [W] last W episode outcomes (1 = success), a ring
-    recent_return: jax.Array  # [W]
     finished: jax.Array  # [] bool: budget reached, the carry no longer changes
 
-
-def make_network(config: TrainConfig) -> QNetwork:
-    a = config.agent
-    return QNetwork(num_actions=config.env.num_actions, hidden=a.hidden, num_layers=a.num_layers,
-                    head_hidden=a.head_hidden, dueling=a.dueling, layer_norm=a.layer_norm)
+    episodes = property(lambda self: self.env_state.episodes)  # [] int32; drives the curriculum
 
 
 def make_replay(config: TrainConfig) -> UniformReplay | NStepReplay:
@@ -70,11 +59,18 @@ class Learner:
 
     def __init__(self, config: TrainConfig):
         self.config = config
-        self.env = make_training_env(config.env, config.frame_stack, config.num_envs)
-        self.network = make_network(config)
+        self.env = make_training_env(config.env, config.frame_stack, config.num_envs, config.success_window)
+        self.network: QNetwork = network_from_config(config.agent, config.env.num_actions)
         self.replay = make_replay(config)
         self.optimizer = make_optimizer(config.agent.lr, config.agent.max_grad_norm)
         self.obs_dim = config.env.obs_dim * config.frame_stack
+
+    # -- what the host loop reads -------------------------------------------------------------------------
+    budget_metric = "episodes"  # the chunk metric that counts progress towards `budget`
+
+    @property
+    def budget(self) -> int:
+        return self.config.episodes
 
     # -- schedules (functions of counters in the carry) ---------------------------------------------------
     def epsilon(self, episodes: jax.Array) -> jax.Array:
@@ -96,14 +92,8 @@ class Learner:
         ts = TrainState(params=params, target_params=params, opt_state=self.optimizer.init(params),
                         updates=jnp.zeros((), jnp.int32))
         env_state = self.env.reset(k_env, self.distribution(jnp.zeros((), jnp.int32)))
-        e, w = self.config.num_envs, self.config.success_window
-        return Carry(
-            train=ts, replay=self.replay.init(), env_state=env_state, key=key,
-            env_steps=jnp.zeros((), jnp.int32), episodes=jnp.zeros((), jnp.int32),
-            ep_return=jnp.zeros((e,), jnp.float32), ep_length=jnp.zeros((e,), jnp.int32),
-            recent_success=jnp.zeros((w,), jnp.float32), recent_return=jnp.zeros((w,), jnp.float32),
-            finished=jnp.zeros((), bool),
-        )
+        return Carry(train=ts, replay=self.replay.init(), env_state=env_state, key=key,
+                     env_steps=jnp.zeros((), jnp.int32), finished=jnp.zeros((), bool))
 
     # -- one gradient update ------------------------------------------------------------------------------
     def update(self, ts: TrainState, replay: ReplayState, key: jax.Array, beta: jax.Array, apply: jax.Array
@@ -160,41 +150,18 @@ class Learner:
         ready = live & (replay.size >= cfg.replay.warmup)
         ts, replay, upd_metrics = self.update(c.train, replay, k_upd, self.beta(c.episodes), ready)
 
-        # Episode bookkeeping: returns, lengths and a ring of the last W outcomes.
-        done = ended & live  # [E]
-        ep_return = c.ep_return + nxt.reward
-        ep_length = c.ep_length + 1
-        outcome = nxt.info["outcome"]
-        w = cfg.success_window
-        slot = jnp.where(done, (c.episodes + jnp.cumsum(done) - 1) % w, w)  # w = dropped
-        recent_success = c.recent_success.at[slot].set((outcome == SUCCESS).astype(jnp.float32), mode="drop")
-        recent_return = c.recent_return.at[slot].set(ep_return, mode="drop")
-        n_done = jnp.sum(done).astype(jnp.int32)
-        fin = lambda x: jnp.sum(jnp.where(done, x, 0))  # noqa: E731
         metrics = {
-            "episodes_done": n_done,
-            "successes": fin(outcome == SUCCESS),
-            "collision_leader": fin(outcome == COLLISION_LEADER),
-            "collision_follower": fin(outcome == COLLISION_FOLLOWER),
-            "collision_robots": fin(outcome == COLLISION_ROBOTS),
-            "timeouts": fin(outcome == TIMEOUT),
-            "return_sum": fin(ep_return),
-            "length_sum": fin(ep_length),
+            **{k: jnp.where(live, v, 0) for k, v in nxt.step_sums.items()},  # a finished seed's env stood still
             "updated": ready.astype(jnp.int32),
             "live_steps": live.astype(jnp.int32),
             **{f"{k}_sum": jnp.where(live, jnp.sum(nxt.info[k]), 0.0) for k in REWARD_TERMS},
             **upd_metrics,
         }
         new = Carry(
-            train=ts, replay=replay,
-            env_state=nxt,
+            train=ts, replay=replay, env_state=nxt,
             key=jnp.where(live, key, c.key),
             env_steps=c.env_steps + live * cfg.num_envs,
-            episodes=c.episodes + n_done,
-            ep_return=jnp.where(live, jnp.where(done, 0.0, ep_return), c.ep_return),
-            ep_length=jnp.where(live, jnp.where(done, 0, ep_length), c.ep_length),
-            recent_success=recent_success, recent_return=recent_return,
-            finished=c.finished | (c.episodes + n_done >= cfg.episodes),
+            finished=c.finished | (nxt.episodes >= cfg.episodes),
         )
         return new, metrics
 
@@ -204,9 +171,7 @@ class Learner:
         c, m = jax.lax.scan(lambda carry, _: self.step(carry), c, None, length=self.config.chunk_steps)
         n_upd = jnp.maximum(jnp.sum(m["updated"]), 1)
         steps = jnp.maximum(jnp.sum(m["live_steps"]), 1) * self.config.num_envs
-        out = {k: jnp.sum(m[k]) for k in ("episodes_done", "successes", "collision_leader", "collision_follower",
-                                            "collision_robots", "timeouts", "return_sum", "length_sum", "updated",
-                                            "live_steps")}
+        out = {k: jnp.sum(m[k]) for k in (*EPISODE_METRICS, "updated", "live_steps")}
         for k in ("loss", "q_mean", "td_abs", "grad_norm"):
             out[k] = jnp.sum(m[k]) / n_upd
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
@@ -215,28 +180,10 @@ class Learner:
         for k in REWARD_TERMS:
             out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
         st = cur.stage(self.config.curriculum, c.episodes)
-        seen = jnp.minimum(c.episodes, self.config.success_window)
         out.update(
             episodes=c.episodes, env_steps=c.env_steps, updates=c.train.updates, phase=st.phase,
             gap_width=st.gap_width, door_width=st.door_width, strength=st.strength,
             epsilon=self.epsilon(c.episodes), beta=self.beta(c.episodes),
-            success_window=jnp.sum(c.recent_success) / jnp.maximum(seen, 1),
-            return_window=jnp.sum(c.recent_return) / jnp.maximum(seen, 1),
-            finished=c.finished,
+            **self.env.window_metrics(c.env_state), finished=c.finished,
         )
         return c, out
-
-
-def make_train(config: TrainConfig):
-    """`train(key) -> Carry`: a pure function that trains one seed to its episode budget.
-
-    `jax.jit(jax.vmap(train))(keys)` trains several seeds in one program; the host loop in
-    `lfjax.experiment` runs the same `Learner.chunk` with checkpoints in between.
-    """
-    learner = Learner(config)
-
-    def train(key: jax.Array) -> Carry:
-        carry = learner.init(key)
-        return jax.lax.while_loop(lambda c: ~c.finished, lambda c: learner.chunk(c)[0], carry)
-
-    return train

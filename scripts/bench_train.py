@@ -1,9 +1,12 @@
 #!/usr/bin/env python
-"""Benchmark the learner: compile time, bare DDQN update, fused vector step, PER overhead, env-steps/s for
-1 seed (the unbatched program `run_experiment` uses for one seed; a vmapped [1] batch is reported beside it)
-and 5 vmapped seeds, and an extrapolation to the paper's 40k episodes. Prints and writes JSON.
+"""Benchmark the learners. DQN: compile time, bare DDQN update, fused vector step, PER overhead, env-steps/s
+for 1 seed (the unbatched program `run_experiment` uses for one seed; a vmapped [1] batch is reported beside
+it) and 5 vmapped seeds, and an extrapolation to the paper's 40k episodes. PQN: env-steps/s of one whole
+iteration (rollout + Q(λ) targets + updates) for one seed and its split between the three. Prints and writes
+JSON.
 
     python scripts/bench_train.py [--out results/bench_train.json] [--config configs/paper.yaml]
+                                  [--pqn-config configs/pqn.yaml] [--only dqn|pqn]
 """
 
 from __future__ import annotations
@@ -121,13 +124,75 @@ def bench_sample(config, prioritized: bool, steps: int):
     return _timer(lambda: run_scan(state, jax.random.PRNGKey(1)))
 
 
+def bench_pqn(config, repeats: int) -> dict:
+    """PQN for one seed (the unbatched program): env steps/s of a whole iteration and the split between
+    acting (the rollout: network forward + env step), targets (the next-state pass + reverse scan) and
+    updates (epochs × minibatches), each timed as its own compiled program on a trained-for-a-while carry."""
+    from lfjax.agent.pqn import PQNLearner
+
+    learner = PQNLearner(config)
+    t = time.perf_counter()
+    iteration = jax.jit(learner.iteration).lower(jax.eval_shape(learner.init, jax.random.PRNGKey(0))).compile()
+    compile_s = time.perf_counter() - t
+    c = jax.jit(learner.init)(jax.random.PRNGKey(0))
+    for _ in range(3):
+        c, _ = iteration(c)
+    key, eps = jax.random.PRNGKey(1), jnp.float32(0.1)
+    rollout = jax.jit(learner.rollout)
+    targets = jax.jit(learner.targets)
+    update = jax.jit(learner.update)
+    _, traj, _ = rollout(c.train.params, c.env_state, key, eps)
+    target = targets(c.train.params, traj)
+    holder = {"c": c}
+
+    def whole():
+        holder["c"], m = iteration(holder["c"])
+        return m
+
+    timers = {"iteration": _timer(whole),
+              "acting": _timer(lambda: rollout(c.train.params, c.env_state, key, eps)),
+              "targets": _timer(lambda: targets(c.train.params, traj)),
+              "updates": _timer(lambda: update(c.train, traj, target, key))}
+    for once in timers.values():  # compile and warm each
+        once()
+    times = interleaved(timers, repeats)
+    best = {k: min(v) for k, v in times.items()}
+    n = learner.rollout_size
+    parts = best["acting"] + best["targets"] + best["updates"]
+    return {
+        "pqn_config": {"num_envs": config.num_envs, "rollout_steps": config.pqn.rollout_steps,
+                       "epochs": config.pqn.epochs, "minibatches": config.pqn.minibatches,
+                       "hidden": config.agent.hidden, "num_layers": config.agent.num_layers},
+        "pqn_compile_s": round(compile_s, 2),
+        "pqn_iteration_ms": round(1e3 * best["iteration"], 2),
+        "pqn_env_steps_per_s_1seed": round(n / best["iteration"]),
+        "pqn_split_ms": {k: round(1e3 * best[k], 2) for k in ("acting", "targets", "updates")},
+        "pqn_split_fraction": {k: round(best[k] / parts, 3) for k in ("acting", "targets", "updates")},
+        "pqn_parts_over_iteration": round(parts / best["iteration"], 3),
+        "pqn_acting_env_steps_per_s": round(n / best["acting"]),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
     ap.add_argument("--out", default=str(ROOT / "results" / "bench_train.json"))
     ap.add_argument("--chunk-steps", type=int, default=200, help="vector steps per timed chunk")
     ap.add_argument("--repeats", type=int, default=10, help="interleaved timing rounds (the fastest counts)")
+    ap.add_argument("--pqn-config", default=str(ROOT / "configs" / "pqn.yaml"))
+    ap.add_argument("--only", choices=("dqn", "pqn"), default=None, help="benchmark one learner only")
     args = ap.parse_args()
+    meta = {"jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
+            "platform": platform.platform(), "git_commit": git_commit(), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    pqn = {}
+    if args.only != "dqn":
+        pqn = {**bench_pqn(load_config(args.pqn_config), args.repeats), "pqn_config_file": args.pqn_config}
+        if args.only == "pqn":
+            out = {**pqn, "repeats": args.repeats, **meta}
+            print(json.dumps(out, indent=1))
+            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
+            return
 
     config = load_config(args.config, {"chunk_steps": args.chunk_steps})
     from dataclasses import replace
@@ -153,7 +218,6 @@ def main() -> None:
     # 40k episodes at L steps each take 40k·L env steps = 40k·L/num_envs vector steps.
     minutes = {f"L{L}": round(config.episodes * L / e * fused_ms / 1e3 / 60, 1) for L in (150, 190, 500)}
     minutes5 = {f"L{L}": round(config.episodes * L / e * fused5_ms / 1e3 / 60, 1) for L in (150, 190, 500)}
-    commit = git_commit()
     out = {
         "compile_s": round(compile_s, 2),
         "compile_s_5seeds": round(compile5_s, 2),
@@ -177,9 +241,7 @@ def main() -> None:
         "extrapolation": "40k episodes × L env steps / 12 envs vector steps × fused_step_ms; L = mean episode "
                          "length in env steps (190 ≈ a successful Hard episode, 500 = every episode times out)",
         "timing": "every timer once per round, `repeats` interleaved rounds; ms = the fastest round",
-        "config": args.config, "chunk_steps": args.chunk_steps, "repeats": args.repeats,
-        "jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
-        "platform": platform.platform(), "git_commit": commit, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "config": args.config, "chunk_steps": args.chunk_steps, "repeats": args.repeats, **pqn, **meta,
     }
     print(json.dumps(out, indent=1))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -54,7 +54,7 @@ for v in "$@"; do
     resume=()
     [[ -f "$out/run.json" ]] && resume=(--resume)
     say "$v: training (${resume[*]:-fresh}) at $(git rev-parse --short HEAD)"
-    python scripts/run.py --config "configs/$v.yaml" --seed "$SEEDS" --out "$out" --no-progress "${resume[@]}" \
+    python scripts/run.py --config "configs/$v.yaml" --seed "$SEEDS" --out "$out" --no-progress --eval-episodes 0 "${resume[@]}" \
       >> "$RUNS_DIR/$v.out" 2>&1 || { say "$v: run.py failed (rc $?), see $RUNS_DIR/$v.out"; exit 1; }
     finished "$out" || { say "$v: interrupted (checkpoint saved)"; exit 0; }
   fi

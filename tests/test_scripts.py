@@ -121,7 +121,7 @@ def test_train_queue_trains_lands_and_skips(tmp_path):
     assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
     landed = tmp_path / "results" / "smoke"
     assert {p.name for p in (landed / "seed0").iterdir()} == {"policy.msgpack", "log.jsonl", "summary.json"}
-    assert json.loads((landed / "run.json").read_text())["command"].endswith("--no-progress")
+    assert json.loads((landed / "run.json").read_text())["command"].endswith("--no-progress --eval-episodes 0")
     assert json.loads((landed / "eval_all.json").read_text())["results"]["seed0"]["hard"]["num_episodes"] == 3
     assert "smoke: landed already, skipped" in queue("smoke").stdout
     (tmp_path / "runs" / "STOP").touch()

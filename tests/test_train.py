@@ -16,8 +16,9 @@ import pytest
 import lfjax
 from lfjax.config import load_config
 from lfjax.experiment import TrainingDiverged, over_seeds, params_hash, run_experiment
+from lfjax.learner import make_train
 from lfjax.provenance import host_cpu
-from lfjax.train import Learner, make_train
+from lfjax.train import Learner
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
@@ -30,7 +31,7 @@ def smoke():
 
 def _run(args, **kw):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.run([sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", *args],
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", "--eval-episodes", "0", *args],
                           capture_output=True, text=True, env=env, timeout=300, **kw)
 
 
@@ -118,7 +119,7 @@ def test_sigkill_and_sigterm_then_resume_match_uninterrupted_run(tmp_path):
     for sig in (signal.SIGKILL, signal.SIGTERM):
         out = tmp_path / f"sig{int(sig)}"
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        proc = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", *args,
+        proc = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", "--eval-episodes", "0", *args,
                                  "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
         log = out / "seed0" / "log.jsonl"
         if sig == signal.SIGKILL:  # between chunks: right after the second checkpoint is committed
@@ -144,7 +145,7 @@ def test_non_finite_loss_stops_and_keeps_last_checkpoint(tmp_path, smoke, monkey
             m["loss"] = jnp.where(m["episodes"] >= 6, jnp.nan, m["loss"])
             return c, m
 
-    monkeypatch.setattr(ex, "Learner", Exploding)
+    monkeypatch.setattr(ex, "make_learner", Exploding)
     out = tmp_path / "boom"
     with pytest.raises(TrainingDiverged, match=r"chunk \d+") as err:
         run_experiment(smoke, [0], out, progress=False)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lfjax.env import AutoReset, EnvConfig, FrameStack, GeometryDistribution, LeaderFollowerEnv, VmapEnv, eval_params
-from lfjax.env.wrappers import make_training_env
+from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStats, make_training_env
 
 KEY = jax.random.PRNGKey(0)
 HARD = eval_params("hard")
@@ -136,15 +136,16 @@ def test_frame_stack_over_auto_reset():
 def test_vmap_env_shapes_and_independent_keys():
     b = 5
     env = make_training_env(EnvConfig(), frame_stack=3, num_envs=b)
-    assert isinstance(env, VmapEnv) and isinstance(env.env, FrameStack) and isinstance(env.env.env, AutoReset)
+    assert isinstance(env, EpisodeStats) and isinstance(env.env, VmapEnv)
+    assert isinstance(env.env.env, FrameStack) and isinstance(env.env.env.env, AutoReset)
     s = jax.jit(env.reset)(KEY, DIST)
     chex.assert_shape(s.obs, (b, 108))
     chex.assert_shape(s.info["final_obs"], (b, 108))
     s = jax.jit(env.step)(KEY, s, jnp.arange(b), DIST)
     chex.assert_shape(s.obs, (b, 108))
     chex.assert_shape([s.reward, s.terminated, s.truncated, s.info["outcome"]], (b,))
-    chex.assert_shape(s.inner.params.wall_y, (b,))
-    assert len(np.unique(np.asarray(s.inner.params.gap_x))) == b  # one key per env
+    chex.assert_shape(s.inner.inner.params.wall_y, (b,))
+    assert len(np.unique(np.asarray(s.inner.inner.params.gap_x))) == b  # one key per env
 
 
 def test_vmap_env_batched_params():
@@ -162,3 +163,32 @@ def test_vmap_env_batched_params():
 def test_vmap_env_rejects(b):
     with pytest.raises(ValueError, match="num_envs"):
         VmapEnv(LeaderFollowerEnv(), b)
+
+
+# ---------------------------------------------------------------- EpisodeStats
+def test_episode_stats_counts_returns_and_the_success_ring():
+    """Short time-outs end episodes at known steps; the counts, returns, lengths and ring follow them."""
+    b, w, t_max = 3, 4, 3
+    env = make_training_env(EnvConfig(max_steps=t_max), frame_stack=1, num_envs=b, window=w)
+    s = jax.jit(env.reset)(KEY, DIST)
+    step = jax.jit(env.step)
+    rewards, sums = [], []
+    for i in range(2 * t_max):
+        s = step(jax.random.PRNGKey(i), s, jnp.zeros((b,), jnp.int32), DIST)
+        rewards.append(np.asarray(s.reward))
+        sums.append(jax.device_get(s.step_sums))
+    assert set(sums[0]) == set(EPISODE_METRICS)
+    outcome_done = [x["episodes_done"] for x in sums]
+    assert outcome_done == [0, 0, b, 0, 0, b] and int(s.episodes) == 2 * b  # every env times out at step 3
+    assert [x["timeouts"] for x in sums] == outcome_done and all(x["successes"] == 0 for x in sums)
+    np.testing.assert_allclose(sums[2]["return_sum"], np.sum(rewards[:3]), rtol=1e-5)
+    np.testing.assert_allclose(sums[5]["return_sum"], np.sum(rewards[3:]), rtol=1e-5)
+    assert sums[2]["length_sum"] == b * t_max and np.all(np.asarray(s.ep_length) == 0)
+    # the ring holds the last w = 4 of the 6 episodes: env returns of episode 2 (slots 3, 0, 1 → wrap) ...
+    ring = np.asarray(s.recent_return)
+    second = np.sum(rewards[3:], axis=0)  # [b] returns of each env's second episode
+    np.testing.assert_allclose(sorted(ring[[3, 0, 1]]), sorted(second), rtol=1e-5)
+    np.testing.assert_allclose(ring[2], np.sum(rewards[:3], axis=0)[2], rtol=1e-5)  # ... and one of episode 1
+    m = env.window_metrics(s)
+    np.testing.assert_allclose(float(m["return_window"]), ring.mean(), rtol=1e-5)
+    assert float(m["success_window"]) == 0.0

@@ -30,3 +30,9 @@ class QNetwork(nn.Module):
         value = nn.Dense(1)(nn.relu(nn.Dense(self.head_hidden)(x)))  # [B, 1]
         adv = nn.Dense(self.num_actions)(nn.relu(nn.Dense(self.head_hidden)(x)))  # [B, A]
         return value + adv - jnp.mean(adv, axis=-1, keepdims=True)  # eq. 3
+
+
+def network_from_config(agent, num_actions: int) -> QNetwork:
+    """The `QNetwork` an `AgentConfig` describes (both learners build their network here)."""
+    return QNetwork(num_actions=num_actions, hidden=agent.hidden, num_layers=agent.num_layers,
+                    head_hidden=agent.head_hidden, dueling=agent.dueling, layer_norm=agent.layer_norm)

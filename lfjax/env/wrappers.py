@@ -7,6 +7,9 @@
   the first frame. N = 1 is allowed. Over `AutoReset` it restacks at episode boundaries and stacks
   `final_obs` too.
 - `VmapEnv`: a batch of B independent envs, one key each.
+- `EpisodeStats`: over a batch (PureJaxRL's `LogWrapper`, brax's `EpisodeWrapper` in spirit): each env's
+  running return and length, the global count of finished episodes (which drives the curriculum), a ring of
+  the last W outcomes and returns, and per step the sums every learner logs (`EPISODE_METRICS`).
 
 Every wrapper exposes `reset(key, params)` / `step(key, state, action, params)`; `params` is passed through
 to the wrapped env (an `EnvParams` for the bare env, a `GeometryDistribution` for `AutoReset`).
@@ -20,7 +23,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from lfjax.env.env import EnvState, LeaderFollowerEnv
+from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvState, LeaderFollowerEnv
 from lfjax.env.geometry import EnvParams, GeometryDistribution
 
 
@@ -131,6 +134,74 @@ class VmapEnv(Wrapper):
         return jax.vmap(self.env.step, in_axes=(0, 0, 0, self._p_axis))(keys, state, action, params)
 
 
-def make_training_env(config: Any, frame_stack: int, num_envs: int) -> VmapEnv:
-    """The env stack the learner scans over: VmapEnv(FrameStack(AutoReset(LeaderFollowerEnv)))."""
-    return VmapEnv(FrameStack(AutoReset(LeaderFollowerEnv(config)), frame_stack), num_envs)
+# The per-step episode sums `EpisodeStats` reports in info["episode"] (declared once; every learner logs them
+# summed over a chunk).
+EPISODE_METRICS = ("episodes_done", "successes", "collision_leader", "collision_follower", "collision_robots",
+                   "timeouts", "return_sum", "length_sum")
+
+
+@struct.dataclass
+class EpisodeStatsState:
+    inner: Any  # the wrapped batch's state
+    episodes: jax.Array  # [] int32 episodes finished over all envs (drives the curriculum)
+    ep_return: jax.Array  # [E] running return of each env's current episode
+    ep_length: jax.Array  # [E] int32
+    recent_success: jax.Array  # [W] last W episode outcomes (1 = success), a ring
+    recent_return: jax.Array  # [W]
+    step_sums: dict  # {EPISODE_METRICS name: []} of the last step
+
+    obs = property(lambda self: self.inner.obs)
+    reward = property(lambda self: self.inner.reward)
+    terminated = property(lambda self: self.inner.terminated)
+    truncated = property(lambda self: self.inner.truncated)
+    info = property(lambda self: self.inner.info)
+
+
+class EpisodeStats(Wrapper):
+    """Episode bookkeeping over a batch of `num_envs` auto-resetting envs; the state's `step_sums` holds the
+    last step's `EPISODE_METRICS` sums."""
+
+    def __init__(self, env: Any, num_envs: int, window: int):
+        super().__init__(env)
+        self.num_envs, self.window = num_envs, window
+
+    def reset(self, key: jax.Array, params: Any) -> EpisodeStatsState:
+        e, w = self.num_envs, self.window
+        sums = {k: jnp.zeros((), jnp.float32 if k == "return_sum" else jnp.int32) for k in EPISODE_METRICS}
+        return EpisodeStatsState(self.env.reset(key, params), jnp.zeros((), jnp.int32),
+                                 jnp.zeros((e,), jnp.float32), jnp.zeros((e,), jnp.int32),
+                                 jnp.zeros((w,), jnp.float32), jnp.zeros((w,), jnp.float32), sums)
+
+    def step(self, key: jax.Array, state: EpisodeStatsState, action: jax.Array, params: Any) -> EpisodeStatsState:
+        inner = self.env.step(key, state.inner, action, params)
+        done = inner.terminated | inner.truncated  # [E]
+        ep_return = state.ep_return + inner.reward
+        ep_length = state.ep_length + 1
+        outcome = inner.info["outcome"]
+        w = self.window
+        slot = jnp.where(done, (state.episodes + jnp.cumsum(done) - 1) % w, w)  # w = dropped
+        n_done = jnp.sum(done).astype(jnp.int32)
+        fin = lambda x: jnp.sum(jnp.where(done, x, 0))  # noqa: E731
+        sums = {"episodes_done": n_done, "successes": fin(outcome == SUCCESS),
+                "collision_leader": fin(outcome == COLLISION_LEADER),
+                "collision_follower": fin(outcome == COLLISION_FOLLOWER),
+                "collision_robots": fin(outcome == COLLISION_ROBOTS), "timeouts": fin(outcome == TIMEOUT),
+                "return_sum": fin(ep_return), "length_sum": fin(ep_length)}
+        return EpisodeStatsState(
+            inner, state.episodes + n_done,
+            jnp.where(done, 0.0, ep_return), jnp.where(done, 0, ep_length),
+            state.recent_success.at[slot].set((outcome == SUCCESS).astype(jnp.float32), mode="drop"),
+            state.recent_return.at[slot].set(ep_return, mode="drop"), sums,
+        )
+
+    def window_metrics(self, state: EpisodeStatsState) -> dict:
+        """Mean success and return over the last min(W, episodes) episodes → {success_window, return_window}."""
+        seen = jnp.maximum(jnp.minimum(state.episodes, self.window), 1)
+        return {"success_window": jnp.sum(state.recent_success) / seen,
+                "return_window": jnp.sum(state.recent_return) / seen}
+
+
+def make_training_env(config: Any, frame_stack: int, num_envs: int, window: int = 100) -> EpisodeStats:
+    """The env stack a learner scans over: EpisodeStats(VmapEnv(FrameStack(AutoReset(LeaderFollowerEnv))))."""
+    return EpisodeStats(VmapEnv(FrameStack(AutoReset(LeaderFollowerEnv(config)), frame_stack), num_envs),
+                        num_envs, window)

@@ -1,0 +1,26 @@
+# The fast solver (issue 17): parallel Q(λ) (PQN, lfjax/agent/pqn.py) with the paper's observation, 3-frame
+# stack, 40 golden-ratio actions and 3 × 256 dueling LayerNorm network, trained from scratch on the
+# full-strength randomised geometry (no curriculum: every episode gap 2.0, door 1.0, d_coll 0.50, a fresh
+# randomised layout). 256 envs × 32-step rollouts, λ = 0.9, γ = 0.99, 2 epochs × 8 minibatches of 1,024,
+# RAdam 3e-4 decayed linearly to 0, ε 1 → 0.05 over the first 30% of the budget. No replay, no target network.
+inherit: paper.yaml
+name: pqn
+algorithm: pqn
+num_envs: 256
+chunk_steps: 320  # 10 rollouts per compiled chunk
+checkpoint_every: 10
+curriculum:
+  enabled: false
+pqn:
+  total_env_steps: 3000000
+  rollout_steps: 32
+  lam: 0.9
+  epochs: 2
+  minibatches: 8
+  optimizer: radam
+  lr: 0.0003
+  lr_final: 0.0
+  max_grad_norm: 10.0
+  eps_start: 1.0
+  eps_end: 0.05
+  eps_decay_fraction: 0.3

@@ -1,0 +1,243 @@
+"""Parallel Q(λ) — PQN (Gallici et al. 2024, "Simplifying Deep Temporal Difference Learning") — on the
+leader–follower task, top to bottom, as a second learner beside `lfjax.train`'s DQN.
+
+    learner = PQNLearner(config)          # config.algorithm == "pqn"
+    carry = learner.init(key)             # pure, one seed
+    carry, metrics = learner.chunk(carry) # pure: config.chunk_steps vector steps in one scan
+
+One iteration (all inside the scan, nothing decided in Python):
+    rollout: T vector steps over E auto-resetting envs, ε-greedy on the current network (ε from the
+    seed's env-step counter), geometry from the curriculum stage of its episode count →
+    targets: Q(λ) returns by a reverse scan, bootstrapping max_a Q(s′, a) from the true next observation
+    (also at a time-out) →
+    update: K epochs × M shuffled minibatches of ½·(Q(s, a) − G)², RAdam with global-norm clipping and a
+    learning rate decayed linearly over all gradient steps (the optimizer's own step counter).
+No replay buffer and no target network: LayerNorm in the torso is what keeps the bootstrapped targets
+stable (the paper's result). The network is the same `QNetwork` as the DQN's, so the trained policy is
+saved and evaluated exactly like a DQN policy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from lfjax.agent.dqn import epsilon_greedy, linear_schedule
+from lfjax.agent.networks import QNetwork, network_from_config
+from lfjax.config import TrainConfig
+from lfjax.env import curriculum as cur
+from lfjax.env.geometry import GeometryDistribution
+from lfjax.env.reward import REWARD_TERMS
+from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, make_training_env
+
+UPDATE_METRICS = ("loss", "q_mean", "q_abs_max", "td_abs", "grad_norm")
+
+
+@struct.dataclass
+class PQNTrainState:
+    params: dict
+    opt_state: optax.OptState
+    updates: jax.Array  # [] int32, gradient steps so far
+
+
+@struct.dataclass
+class PQNCarry:
+    """Everything one seed's PQN training needs; checkpointed whole."""
+
+    train: PQNTrainState
+    env_state: EpisodeStatsState  # batched over num_envs, with the episode bookkeeping
+    key: jax.Array
+    env_steps: jax.Array  # [] int32 transitions collected
+    finished: jax.Array  # [] bool: budget reached, the carry no longer changes
+
+    episodes = property(lambda self: self.env_state.episodes)  # [] int32; drives the curriculum
+
+
+@struct.dataclass
+class Rollout:
+    """T vector steps of E envs (leading axes [T, E])."""
+
+    obs: jax.Array  # [T, E, D] stacked observation the action was taken in
+    action: jax.Array  # [T, E] int32
+    reward: jax.Array  # [T, E]
+    terminated: jax.Array  # [T, E] bool: success or collision, no bootstrap
+    ended: jax.Array  # [T, E] bool: terminated or timed out; the λ-chain is cut here
+    next_obs: jax.Array  # [T, E, D] the true next observation (the final one at an episode end)
+
+
+def q_lambda_targets(reward: jax.Array, terminated: jax.Array, ended: jax.Array, next_value: jax.Array,
+                     gamma: float, lam: float) -> jax.Array:
+    """Q(λ) returns over a rollout, all [T, E] → [T, E]:
+
+        G_t = r_t + γ·(1 − term_t)·v_{t+1}                          if the episode ends at t, or t = T − 1
+        G_t = r_t + γ·(1 − term_t)·((1 − λ)·v_{t+1} + λ·G_{t+1})    otherwise
+    with v_{t+1} = max_a Q(s′_t, a) on the true next observation. A time-out bootstraps from its final
+    observation; a terminal does not; the λ-chain never crosses an episode end; the last step bootstraps.
+    """
+    cut = ended.at[-1].set(True)  # [T, E]
+
+    def back(g_next: jax.Array, x: tuple) -> tuple[jax.Array, jax.Array]:
+        r, term, c, v = x
+        mixed = (1.0 - lam) * v + lam * g_next
+        g = r + gamma * (1.0 - term.astype(jnp.float32)) * jnp.where(c, v, mixed)
+        return g, g
+
+    _, g = jax.lax.scan(back, next_value[-1], (reward, terminated, cut, next_value), reverse=True)
+    return g
+
+
+def pqn_loss(params: dict, apply_fn, obs: jax.Array, action: jax.Array, target: jax.Array) -> tuple[jax.Array, dict]:
+    """½ mean (Q(s, a) − G)² over a minibatch ([B, D], [B], [B]) → (loss, aux)."""
+    q = apply_fn(params, obs)  # [B, A]
+    q_taken = jnp.take_along_axis(q, action[:, None], axis=-1)[:, 0]  # [B]
+    td = target - q_taken
+    return 0.5 * jnp.mean(td * td), {"q_mean": jnp.mean(q_taken), "q_abs_max": jnp.max(jnp.abs(q)),
+                                     "td_abs": jnp.mean(jnp.abs(td))}
+
+
+class PQNLearner:
+    """The pure pieces of PQN training for one config: `init(key)`, `iteration(carry)`, `chunk(carry)`."""
+
+    def __init__(self, config: TrainConfig):
+        if config.algorithm != "pqn":
+            raise ValueError(f"PQNLearner needs algorithm 'pqn', got {config.algorithm!r}")
+        p = config.pqn
+        self.config = config
+        self.env = make_training_env(config.env, config.frame_stack, config.num_envs, config.success_window)
+        self.network: QNetwork = network_from_config(config.agent, config.env.num_actions)
+        self.obs_dim = config.env.obs_dim * config.frame_stack
+        self.rollout_size = config.num_envs * p.rollout_steps  # transitions per iteration
+        self.num_iterations = math.ceil(p.total_env_steps / self.rollout_size)
+        self.budget_env_steps = self.num_iterations * self.rollout_size
+        self.minibatch_size = self.rollout_size // p.minibatches
+        self.total_updates = self.num_iterations * p.epochs * p.minibatches
+        lr = optax.linear_schedule(p.lr, p.lr_final, self.total_updates)  # of the optimizer's step count
+        opt = optax.radam(lr) if p.optimizer == "radam" else optax.adam(lr)
+        self.optimizer = optax.chain(optax.clip_by_global_norm(p.max_grad_norm), opt)
+        self._lr = lr
+
+    # -- what the host loop reads -------------------------------------------------------------------------
+    budget_metric = "env_steps"  # the chunk metric that counts progress towards `budget`
+
+    @property
+    def budget(self) -> int:
+        return self.budget_env_steps
+
+    # -- schedules (functions of counters in the carry) ---------------------------------------------------
+    def epsilon(self, env_steps: jax.Array) -> jax.Array:
+        p = self.config.pqn
+        return linear_schedule(p.eps_start, p.eps_end, p.eps_decay_fraction * self.budget_env_steps, env_steps)
+
+    def distribution(self, episodes: jax.Array) -> GeometryDistribution:
+        st = cur.stage(self.config.curriculum, episodes)
+        return GeometryDistribution(cur.stage_base(st), st.strength)
+
+    # -- init ---------------------------------------------------------------------------------------------
+    def init(self, key: jax.Array) -> PQNCarry:
+        k_net, k_env, key = jax.random.split(key, 3)
+        params = self.network.init(k_net, jnp.zeros((1, self.obs_dim), jnp.float32))
+        ts = PQNTrainState(params=params, opt_state=self.optimizer.init(params), updates=jnp.zeros((), jnp.int32))
+        env_state = self.env.reset(k_env, self.distribution(jnp.zeros((), jnp.int32)))
+        return PQNCarry(train=ts, env_state=env_state, key=key, env_steps=jnp.zeros((), jnp.int32),
+                        finished=jnp.zeros((), bool))
+
+    # -- 1. rollout ---------------------------------------------------------------------------------------
+    def rollout(self, params: dict, env_state: EpisodeStatsState, key: jax.Array, eps: jax.Array
+                ) -> tuple[EpisodeStatsState, Rollout, dict]:
+        """T ε-greedy vector steps → (env state, the rollout, per-step sums [T] of episode and reward terms)."""
+
+        def one(state: EpisodeStatsState, k: jax.Array):
+            k_act, k_env = jax.random.split(k)
+            obs = state.obs  # [E, D]
+            action = epsilon_greedy(k_act, self.network.apply(params, obs), eps)  # [E]
+            nxt = self.env.step(k_env, state, action, self.distribution(state.episodes))
+            tr = Rollout(obs=obs, action=action, reward=nxt.reward, terminated=nxt.terminated,
+                         ended=nxt.terminated | nxt.truncated, next_obs=nxt.info["final_obs"])
+            sums = {**nxt.step_sums, **{f"{k}_sum": jnp.sum(nxt.info[k]) for k in REWARD_TERMS}}
+            return nxt, (tr, sums)
+
+        env_state, (traj, sums) = jax.lax.scan(one, env_state, jax.random.split(key, self.config.pqn.rollout_steps))
+        return env_state, traj, sums
+
+    # -- 2. targets ---------------------------------------------------------------------------------------
+    def targets(self, params: dict, traj: Rollout) -> jax.Array:
+        """Q(λ) returns [T, E] under the rollout's network (one batched pass over the true next observations)."""
+        t, e = traj.reward.shape
+        q_next = self.network.apply(params, traj.next_obs.reshape(t * e, -1))  # [T·E, A]
+        next_value = jnp.max(q_next, axis=-1).reshape(t, e)
+        return q_lambda_targets(traj.reward, traj.terminated, traj.ended, next_value,
+                                self.config.agent.gamma, self.config.pqn.lam)
+
+    # -- 3. update ----------------------------------------------------------------------------------------
+    def update(self, ts: PQNTrainState, traj: Rollout, target: jax.Array, key: jax.Array
+               ) -> tuple[PQNTrainState, dict]:
+        """K epochs × M shuffled minibatches of the rollout → (train state, metrics averaged over the steps)."""
+        p = self.config.pqn
+        n, m = self.rollout_size, p.minibatches
+        obs = traj.obs.reshape(n, -1)  # [N, D]
+        action, target = traj.action.reshape(n), target.reshape(n)  # [N]
+        grad_fn = jax.value_and_grad(pqn_loss, has_aux=True)
+
+        def minibatch(ts: PQNTrainState, idx: jax.Array):
+            (loss, aux), grads = grad_fn(ts.params, self.network.apply, obs[idx], action[idx], target[idx])
+            upd, opt_state = self.optimizer.update(grads, ts.opt_state, ts.params)
+            ts = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt_state, updates=ts.updates + 1)
+            return ts, {"loss": loss, **aux, "grad_norm": optax.global_norm(grads)}
+
+        def epoch(ts: PQNTrainState, k: jax.Array):
+            order = jax.random.permutation(k, n).reshape(m, self.minibatch_size)  # [M, B]
+            return jax.lax.scan(minibatch, ts, order)
+
+        ts, metrics = jax.lax.scan(epoch, ts, jax.random.split(key, p.epochs))  # metrics [K, M]
+        out = {k: jnp.mean(metrics[k]) for k in ("loss", "q_mean", "td_abs", "grad_norm")}
+        out.update(q_abs_max=jnp.max(metrics["q_abs_max"]), grad_norm_max=jnp.max(metrics["grad_norm"]))
+        return ts, out
+
+    # -- one iteration: rollout → targets → update --------------------------------------------------------
+    def iteration(self, c: PQNCarry) -> tuple[PQNCarry, dict]:
+        t = self.config.pqn.rollout_steps
+
+        def work(c: PQNCarry) -> tuple[PQNCarry, dict]:
+            key, k_roll, k_upd = jax.random.split(c.key, 3)
+            env_state, traj, sums = self.rollout(c.train.params, c.env_state, k_roll, self.epsilon(c.env_steps))
+            target = self.targets(c.train.params, traj)
+            ts, upd = self.update(c.train, traj, target, k_upd)
+            env_steps = c.env_steps + self.rollout_size
+            new = PQNCarry(train=ts, env_state=env_state, key=key, env_steps=env_steps,
+                           finished=env_steps >= self.budget_env_steps)
+            return new, {**{k: jnp.sum(v) for k, v in sums.items()}, **upd, "live_steps": jnp.int32(t)}
+
+        def skip(c: PQNCarry) -> tuple[PQNCarry, dict]:  # a finished seed stands still
+            return c, jax.tree_util.tree_map(jnp.zeros_like, jax.eval_shape(lambda: work(c)[1]))
+
+        return jax.lax.cond(c.finished, skip, work, c)
+
+    # -- one compiled chunk -------------------------------------------------------------------------------
+    def chunk(self, c: PQNCarry) -> tuple[PQNCarry, dict]:
+        """`chunk_steps / rollout_steps` iterations in one scan → (carry, metrics aggregated over the chunk)."""
+        cfg = self.config
+        n_iter = cfg.chunk_steps // cfg.pqn.rollout_steps
+        c, m = jax.lax.scan(lambda carry, _: self.iteration(carry), c, None, length=n_iter)
+        live = m["live_steps"] > 0  # [n_iter]
+        n_live = jnp.maximum(jnp.sum(live), 1)
+        steps = jnp.maximum(jnp.sum(m["live_steps"]), 1) * cfg.num_envs
+        out = {k: jnp.sum(m[k]) for k in (*EPISODE_METRICS, "live_steps")}
+        out["updated"] = jnp.sum(live) * cfg.pqn.epochs * cfg.pqn.minibatches
+        for k in ("loss", "q_mean", "td_abs", "grad_norm"):
+            out[k] = jnp.sum(m[k]) / n_live
+        out["q_abs_max"] = jnp.max(m["q_abs_max"])
+        out["grad_norm_max"] = jnp.max(m["grad_norm_max"])
+        for k in REWARD_TERMS:
+            out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
+        st = cur.stage(cfg.curriculum, c.episodes)
+        out.update(
+            episodes=c.episodes, env_steps=c.env_steps, updates=c.train.updates, phase=st.phase,
+            gap_width=st.gap_width, door_width=st.door_width, strength=st.strength,
+            epsilon=self.epsilon(c.env_steps), lr=self._lr(c.train.updates),
+            **self.env.window_metrics(c.env_state), finished=c.finished,
+        )
+        return c, out

@@ -1,0 +1,92 @@
+#!/usr/bin/env python
+"""Time-to-solve per seed, as a user sees it: each seed trained alone by `scripts/run.py` in a fresh process
+(wall clock including start-up, compile and the end-of-run greedy evaluation on Hard and fresh geometries
+with the evaluation key), one after another. Prints a table and writes JSON.
+
+    python scripts/bench_solve.py --config configs/pqn.yaml --seed 0..7 --out results/pqn_solve.json \\
+        --runs results/runs/pqn
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--config", default=str(ROOT / "configs" / "pqn.yaml"))
+    ap.add_argument("--seed", default="0..4", help="'0..4', '0,2,5' or '3'")
+    ap.add_argument("--episodes", type=int, default=500, help="greedy episodes per seed and geometry")
+    ap.add_argument("--target", type=float, default=0.99, help="success both geometries must reach")
+    ap.add_argument("--limit-s", type=float, default=120.0, help="wall-clock limit per seed")
+    ap.add_argument("--runs", default=None, help="keep each seed's run here as seed<k>/ (default: a temporary dir)")
+    ap.add_argument("--out", required=True, help="JSON output")
+    args = ap.parse_args(argv)
+
+    from lfjax.experiment import parse_seeds
+    from lfjax.provenance import git_commit, host_cpu
+
+    try:
+        seeds = parse_seeds(args.seed)
+        if args.episodes < 1:
+            raise ValueError(f"--episodes must be an int in [1, inf), got {args.episodes}")
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    runs = Path(args.runs) if args.runs else Path(tempfile.mkdtemp(prefix="bench_solve_"))
+    rows = {}
+    print(f"{'seed':<5} {'wall s':>7} {'train s':>8} {'hard':>7} {'fresh':>7}  solved")
+    for s in seeds:
+        out = runs / f"seed{s}_run"
+        shutil.rmtree(out, ignore_errors=True)
+        cmd = [sys.executable, str(ROOT / "scripts" / "run.py"), "--config", args.config, "--seed", str(s),
+               "--out", str(out), "--no-progress", "--eval-episodes", str(args.episodes)]
+        t = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        wall = time.perf_counter() - t
+        if res.returncode != 0:
+            print(res.stderr[-3000:], file=sys.stderr)
+            return 1
+        ev = json.loads((out / "eval_final.json").read_text())["results"][f"seed{s}"]
+        last = json.loads((out / f"seed{s}" / "log.jsonl").read_text().splitlines()[-1])
+        hard, fresh = ev["hard"]["success_rate"], ev["generalization"]["success_rate"]
+        solved = hard >= args.target and fresh >= args.target and wall <= args.limit_s
+        rows[f"seed{s}"] = {"wall_s": round(wall, 1), "training_loop_wall_s": last["wall_s"],
+                            "env_steps": last["env_steps"], "episodes": last["episodes"],
+                            "hard": ev["hard"], "generalization": ev["generalization"], "solved": solved}
+        print(f"{s:<5} {wall:>7.1f} {last['wall_s']:>8.1f} {100 * hard:>6.1f}% {100 * fresh:>6.1f}%  {solved}")
+        if args.runs:  # keep the policy, log and evaluation under <runs>/seed<k>/ as a normal run's seed dir
+            keep = runs / f"seed{s}"
+            shutil.rmtree(keep, ignore_errors=True)
+            shutil.copytree(out / f"seed{s}", keep)
+            shutil.copy(out / "eval_final.json", keep / "eval_final.json")
+            shutil.copy(out / "run.json", keep / "run.json")
+        shutil.rmtree(out)
+    walls = [r["wall_s"] for r in rows.values()]
+    summary = {
+        "seeds": len(rows), "solved": sum(r["solved"] for r in rows.values()), "wall_s_max": max(walls),
+        "wall_s_mean": round(sum(walls) / len(walls), 1),
+        "hard_min": min(r["hard"]["success_rate"] for r in rows.values()),
+        "generalization_min": min(r["generalization"]["success_rate"] for r in rows.values()),
+    }
+    payload = {"command": "python scripts/bench_solve.py " + " ".join(argv or sys.argv[1:]), "git_commit": git_commit(),
+               "cpu": host_cpu(), "config": args.config, "episodes": args.episodes, "target": args.target,
+               "limit_s": args.limit_s, "summary": summary, "per_seed": rows}
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(payload, indent=1) + "\n")
+    print(json.dumps(summary))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""The evaluator compiles one rollout per policy architecture, env config and episode count, and reuses it."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import lfjax
+from lfjax.agent.networks import QNetwork
+from lfjax.env.env import EnvConfig
+from lfjax.evaluate import _TRACES, _compiled_rollout, episode_distribution, rollout_episodes
+from lfjax.policy import Policy
+
+
+def _policy(seed: int, hidden: int = 16) -> Policy:
+    net = QNetwork(hidden=hidden, num_layers=1, head_hidden=8)
+    params = net.init(jax.random.PRNGKey(seed), jnp.zeros((1, 36 * 3)))
+    return Policy(params=params, network=net, frame_stack=3, env_config=EnvConfig())
+
+
+def test_evaluate_compiles_once_per_architecture_and_reuses_it():
+    a, b = _policy(0), _policy(1)
+    ma = lfjax.evaluate(a, "hard", num_episodes=6, key=jax.random.PRNGKey(0))
+    traces = _TRACES[0]
+    # other parameters, another key, another geometry distribution: no new program
+    mb = lfjax.evaluate(b, "generalization", num_episodes=6, key=jax.random.PRNGKey(1))
+    ma2 = lfjax.evaluate(a, "hard", num_episodes=6, key=jax.random.PRNGKey(0))
+    assert _TRACES[0] == traces
+    assert ma2 == ma  # the cached program gives the same results
+    # and it really ran b's parameters: b's rollout equals a fresh, uncached trace of b
+    _compiled_rollout.cache_clear()
+    mb_fresh = lfjax.evaluate(b, "generalization", num_episodes=6, key=jax.random.PRNGKey(1))
+    assert mb_fresh == mb and _TRACES[0] == traces + 1
+    # a new architecture or episode count is a new program
+    lfjax.evaluate(_policy(0, hidden=24), "hard", num_episodes=6)
+    lfjax.evaluate(a, "hard", num_episodes=7)
+    assert _TRACES[0] == traces + 3
+
+
+def test_cached_rollout_acts_with_the_given_parameters():
+    """Two policies of one architecture share a program but not their actions."""
+    a, b = _policy(0), _policy(1)
+    dist = episode_distribution("hard")
+    ra = rollout_episodes(a, dist, 8, jax.random.PRNGKey(3), EnvConfig())
+    rb = rollout_episodes(b, dist, 8, jax.random.PRNGKey(3), EnvConfig())
+    assert not np.array_equal(np.asarray(ra["ret"]), np.asarray(rb["ret"]))
