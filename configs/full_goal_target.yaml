@@ -1,4 +1,4 @@
-# Full with target_mode: goal — the literal reading of the paper (SPEC §4): no milestone guidance.
+# Full with target_mode: goal — the literal reading of the paper (world.md §7): no milestone guidance.
 inherit: paper.yaml
 name: full_goal_target
 env:

@@ -1,4 +1,4 @@
-# No LayerNorm (beyond the paper; SPEC §9 saw Q explode without it).
+# No LayerNorm (beyond the paper; world.md §13 saw Q explode without it).
 inherit: paper.yaml
 name: no_layernorm
 agent:

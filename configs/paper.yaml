@@ -1,4 +1,4 @@
-# The paper's full protocol (SPEC §6–7): Dueling Double DQN + PER + 3-frame stacking + golden-ratio actions,
+# The paper's full protocol (world.md §10–11): Dueling Double DQN + PER + 3-frame stacking + golden-ratio actions,
 # 12 envs, 40k episodes over the three-phase curriculum. Every other config inherits from this one.
 name: full
 episodes: 40000

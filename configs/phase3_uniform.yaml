@@ -1,4 +1,4 @@
-# SPEC §9's reference learner, replicated: the paper's network and update, uniform replay, no curriculum
+# world.md §13's reference learner, replicated: the paper's network and update, uniform replay, no curriculum
 # (every episode under phase-3 conditions: gap 2.0, door 1.0, d_coll 0.50, full randomisation), ~9k episodes.
 # The reference reached 70–86% training success from episode ~2,700 and 81.5% greedy on 200 randomized
 # geometries. A diagnostic for our learner, not a paper row. ε decays over 2k episodes (the reference's

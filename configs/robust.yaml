@@ -5,7 +5,7 @@
 # - no curriculum: every episode under phase-3 conditions (gap 2.0, door 1.0, d_coll 0.50, full
 #   randomization). A short phase-1 → phase-3 curriculum diverged at the switch (Q 40 → 270 while success fell
 #   from 54% to 0%: results/attempts/robust_short_curriculum/); training on phase 3 from the start did not
-#   (configs/phase3_uniform.yaml: 82% training success by episode 2.9k, Q ≈ 90, as SPEC §9's reference);
+#   (configs/phase3_uniform.yaml: 82% training success by episode 2.9k, Q ≈ 90, as world.md §13's reference);
 # - 20k episodes, ε decayed over the first 2k.
 inherit: paper.yaml
 name: robust

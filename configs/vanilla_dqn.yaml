@@ -1,4 +1,4 @@
-# Vanilla DQN baseline (SPEC §7): single frame, uniform replay, no dueling, no double-Q, hard target copy
+# Vanilla DQN baseline (world.md §11): single frame, uniform replay, no dueling, no double-Q, hard target copy
 # every 1,000 updates, same actions, same curriculum.
 inherit: paper.yaml
 name: vanilla_dqn

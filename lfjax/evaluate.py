@@ -5,7 +5,7 @@
 `policy` is anything with the policy interface: an object with `act(obs) -> [B]` (a learned policy) or a
 privileged controller with `act_with_state(obs, env_state, params, key) -> [B]`; `frame_stack` and
 `actions` attributes are read when present. `params` is an `EnvParams` (a fixed geometry; each episode
-gets the SPEC §8 start jitter) or a geometry name (`easy|medium|hard|generalization`; generalization draws
+gets the world.md §12 start jitter) or a geometry name (`easy|medium|hard|generalization`; generalization draws
 a fresh full-strength randomised geometry per episode from the key).
 """
 
@@ -176,7 +176,7 @@ def evaluate(
     key: jax.Array | None = None,
     env_config: EnvConfig | None = None,
 ) -> dict[str, Any]:
-    """Greedy evaluation of `policy` on a fixed geometry or a named setting → metrics dict (SPEC §8)."""
+    """Greedy evaluation of `policy` on a fixed geometry or a named setting → metrics dict (world.md §12)."""
     if not (isinstance(num_episodes, int) and num_episodes >= 1):
         raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
     dist = episode_distribution(params)

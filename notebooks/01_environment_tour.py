@@ -261,7 +261,7 @@ plt.show()
 # ### Scores on the named geometries
 #
 # `lfjax.evaluate.evaluate` runs `N_EPISODES` greedy episodes per geometry in one compiled, vmapped rollout
-# (fixed evaluation key; the start jitter of SPEC §8 on the fixed geometries, a fresh full-strength
+# (fixed evaluation key; the start jitter of world.md §12 on the fixed geometries, a fresh full-strength
 # randomised geometry per episode for *generalization*).
 
 # %%

@@ -80,8 +80,9 @@ def bench_fused(config, seeds: int, vmap_one: bool = False):
     return _timer(run), compile_s
 
 
-def bench_bare_update(config, steps: int):
-    """Timer of `steps` bare DDQN updates (sample-free: a fixed batch of 128; loss, grads, Adam, soft target)."""
+def bench_bare_update(config, steps: int, one_online_pass: bool = False):
+    """Timer of `steps` bare DDQN updates (sample-free: a fixed batch of 128; loss, grads, Adam, soft target);
+    `one_online_pass`: the online network over [s; s′] in one pass of 256 rows instead of two of 128."""
     learner = Learner(config)
     carry, compiled, _ = _filled(learner, 1, warm_chunks=1)
     c = jax.tree_util.tree_map(lambda x: x[0], carry)
@@ -91,7 +92,8 @@ def bench_bare_update(config, steps: int):
     def run_scan(ts, batch, w):  # the batch is an argument, not a constant XLA could fold into the update
         def one(ts, _):
             (loss, aux), grads = jax.value_and_grad(dqn_loss, has_aux=True)(
-                ts.params, ts.target_params, batch, w, learner.network.apply, a.gamma, a.double_q, a.huber_delta)
+                ts.params, ts.target_params, batch, w, learner.network.apply, a.gamma, a.double_q, a.huber_delta,
+                one_online_pass)
             upd, opt = learner.optimizer.update(grads, ts.opt_state, ts.params)
             ts = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt, updates=ts.updates + 1)
             return update_target(ts, a.target_update, a.tau, a.hard_update_every), loss
@@ -202,6 +204,7 @@ def main() -> None:
     fused5, compile5_s = bench_fused(config, 5)
     timers = {
         "fused": fused, "bare": bench_bare_update(config, args.chunk_steps),
+        "bare_one_pass": bench_bare_update(config, args.chunk_steps, one_online_pass=True),
         "fused_uniform": bench_fused(uniform, 1)[0], "fused_vmapped_1seed": bench_fused(config, 1, vmap_one=True)[0],
         "fused_5seeds": fused5,
         "per_sample": bench_sample(config, True, args.chunk_steps),
@@ -223,6 +226,8 @@ def main() -> None:
         "compile_s_5seeds": round(compile5_s, 2),
         "bare_update_ms": round(bare_ms, 3),
         "fused_step_ms": round(fused_ms, 3),
+        "bare_update_ms_one_online_pass": round(ms["bare_one_pass"], 3),
+        "one_online_pass_change": round(ms["bare_one_pass"] / bare_ms - 1, 3),
         "fused_over_bare": round(fused_ms / bare_ms, 3),
         "fused_over_bare_per_round": {"min": round(round_ratio[0], 3),
                                       "median": round(round_ratio[len(round_ratio) // 2], 3),

@@ -30,6 +30,11 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
               "no_dueling_beta1": "No Dueling with β = 1 throughout: the plain head against full_beta1's dueling head",
               "vanilla_dqn_no_layernorm": "vanilla DQN without LayerNorm: is our LayerNorm trunk why vanilla DQN "
                                           "beats the paper's?"}
+# The second learner (PQN, configs/pqn*.yaml) and the paper's ablations under it: Table 2's second block.
+PQN_ORDER = ["pqn", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm", "pqn_curriculum"]
+PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)", "pqn_uniform_actions": "No Golden Ratio (uniform table)",
+               "pqn_plain_head": "No Dueling (plain head)", "pqn_no_layernorm": "no LayerNorm",
+               "pqn_curriculum": "the paper's curriculum added"}
 CONTROLLERS = ("waypoint", "apf", "random")
 # The paper's own numbers (Table 2, Hard; §5.2), shown beside ours for comparison — never used as ours.
 PAPER = {
@@ -145,8 +150,9 @@ def main() -> None:
     from lfjax.provenance import git_commit
 
     runs = RESULTS / "runs"
-    variants = [v for v in ORDER if (runs / v).is_dir()] + sorted(
-        p.name for p in runs.glob("*") if p.is_dir() and p.name not in ORDER) if runs.is_dir() else []
+    known = ORDER + PQN_ORDER
+    variants = [v for v in known if (runs / v).is_dir()] + sorted(
+        p.name for p in runs.glob("*") if p.is_dir() and p.name not in known) if runs.is_dir() else []
     if args.variants:
         variants = [v for v in variants if v in args.variants.split(",")]
     table = {"variants": {}, "controllers": {}, "paper": PAPER, "episodes": args.episodes,
@@ -197,6 +203,8 @@ def _pct(x, ci=None) -> str:
 
 
 def _label(v: str) -> str:
+    if v in PQN_ORDER:
+        return f"{v} (PQN)"
     return f"{v} (diagnostic)" if v in DIAGNOSTIC else v if v in ORDER else f"{v} (ours)"
 
 
@@ -244,6 +252,19 @@ def render_markdown(table: dict) -> str:
               "(ours): our own variants aimed at generalization (issue 4 §4; configs/<name>.yaml), not rows of the "
               "paper. Controllers: 95% Wilson interval over episodes."]
     lines += [f"(diagnostic) {v}: {why}" for v, why in DIAGNOSTIC.items() if v in table["variants"]] + [""]
+    pqn_rows = [v for v in PQN_ORDER if v in table["variants"]]
+    if pqn_rows:
+        lines += ["## Under PQN: the paper's ablations with the second learner", "",
+                  "configs/pqn.yaml (parallel Q(λ), 3M env steps per seed, no curriculum) and one change each. "
+                  "Success %, mean across seeds [95% bootstrap interval across seeds]; per seed in table2.json.", "",
+                  "| variant | changes | seeds | easy | medium | hard | generalization | hard: collision % |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for v in pqn_rows:
+            a = table["variants"][v]["aggregate"]
+            lines.append(f"| {v} | {PQN_ABLATES[v]} | {a['hard']['seeds']} | "
+                         + " | ".join(_pct(a[g]["success_rate"], a[g]["success_rate_ci95_seeds"]) for g in GEOMETRIES)
+                         + f" | {_pct(a['hard']['collision_rate'])} |")
+        lines.append("")
     if table.get("per_plateau_episodes"):
         lines += ["## PER: episodes to 95% of the final return plateau (return of the first chunk → mean of the last 10%)", ""]
         for v, d in table["per_plateau_episodes"].items():

@@ -5,7 +5,7 @@
     python scripts/rollout.py --geometry generalization --seed 4 --out /tmp/gen.gif
 
 The geometry is drawn the way the evaluator draws it (`lfjax.evaluate.episode_distribution`): a named fixed
-geometry with the SPEC §8 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for
+geometry with the world.md §12 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for
 `generalization` a full-strength randomised Hard geometry. The episode runs to success, collision or the
 time limit; every `--every`-th step becomes a frame (leader, follower, virtual target, LiDAR rays, trails).
 """

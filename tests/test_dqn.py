@@ -58,3 +58,15 @@ def test_schedules_and_epsilon_greedy():
     np.testing.assert_array_equal(np.asarray(epsilon_greedy(jax.random.PRNGKey(0), q, 0.0)), 39)
     frac_random = float(jnp.mean(epsilon_greedy(jax.random.PRNGKey(0), q, 1.0) != 39))
     assert 0.9 < frac_random < 1.0
+
+
+def test_one_online_pass_matches_two_passes():
+    """bench_train's [s; s′] single online pass: the same loss and gradients up to float summation order."""
+    net = QNetwork(hidden=32, head_hidden=16)
+    k = jax.random.split(jax.random.PRNGKey(0), 4)
+    params = net.init(k[0], jnp.zeros((1, 108)))
+    target = net.init(k[1], jnp.zeros((1, 108)))
+    batch = Batch(obs=jax.random.normal(k[2], (16, 108)), action=jnp.arange(16) % 40, reward=jnp.linspace(-1, 1, 16),
+                  discount=jnp.ones(16).at[3].set(0.0), next_obs=jax.random.normal(k[3], (16, 108)))
+    grad = jax.grad(lambda p, one: dqn_loss(p, target, batch, jnp.ones(16), net.apply, 0.99, True, 1.0, one)[0])
+    chex.assert_trees_all_close(grad(params, True), grad(params, False), atol=1e-6)

@@ -34,11 +34,20 @@ def td_targets(q_next_online: jax.Array, q_next_target: jax.Array, reward: jax.A
 
 
 def dqn_loss(params: dict, target_params: dict, batch: Batch, weights: jax.Array, apply_fn: Callable,
-             gamma: float, double_q: bool, huber_delta: float) -> tuple[jax.Array, dict]:
-    """Importance-weighted Huber loss on the TD error → (loss, aux with td [B] and Q statistics)."""
-    q = apply_fn(params, batch.obs)  # [B, A]
-    q_next_target = apply_fn(target_params, batch.next_obs)  # [B, A]
-    q_next_online = apply_fn(params, batch.next_obs) if double_q else q_next_target
+             gamma: float, double_q: bool, huber_delta: float, one_online_pass: bool = False) -> tuple[jax.Array, dict]:
+    """Importance-weighted Huber loss on the TD error → (loss, aux with td [B] and Q statistics).
+
+    `one_online_pass` runs the online network once over [s; s′] (2B rows) instead of twice over B
+    (Double-Q only): the same values up to float summation order, measured in `scripts/bench_train.py`."""
+    if double_q and one_online_pass:
+        b = batch.obs.shape[0]
+        both = apply_fn(params, jnp.concatenate([batch.obs, batch.next_obs], 0))  # [2B, A]
+        q, q_next_online = both[:b], both[b:]
+        q_next_target = apply_fn(target_params, batch.next_obs)  # [B, A]
+    else:
+        q = apply_fn(params, batch.obs)  # [B, A]
+        q_next_target = apply_fn(target_params, batch.next_obs)  # [B, A]
+        q_next_online = apply_fn(params, batch.next_obs) if double_q else q_next_target
     y = jax.lax.stop_gradient(td_targets(q_next_online, q_next_target, batch.reward, batch.discount, gamma, double_q))
     q_taken = jnp.take_along_axis(q, batch.action[:, None], axis=-1)[:, 0]  # [B]
     td = y - q_taken

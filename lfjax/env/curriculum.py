@@ -1,4 +1,4 @@
-"""Three-phase geometric curriculum (paper §3, SPEC §6) as pure functions of the global episode count.
+"""Three-phase geometric curriculum (paper §3, world.md §10) as pure functions of the global episode count.
 
 Phase 1 [0, phase1_end): gap 3.0, door 2.0, d_coll 0.35, strength 0.
 Phase 2 [phase1_end, phase2_end): λ rises 0 → 1; gap 3.0 → 2.0, door 2.0 → 1.0, d_coll 0.50, strength λ.

@@ -26,7 +26,7 @@ from lfjax.env.kinematics import unicycle_step, wrap_angle
 from lfjax.env.lidar import clearance, crosses_any, lidar_scan
 from lfjax.env.reward import REWARD_TERMS, RewardConfig, reward_terms, total_reward
 
-# Outcome labels (SPEC §3); 0 while the episode runs.
+# Outcome labels (world.md §9); 0 while the episode runs.
 RUNNING, SUCCESS, COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS, TIMEOUT = range(6)
 OUTCOMES = ("running", "success", "collision_leader", "collision_follower", "collision_robots", "timeout")
 OBS_DIM = 15  # + num_beams LiDAR readings; 36 with the default 21 beams
@@ -173,7 +173,7 @@ def _observe(
     door_passed: jax.Array,
     follower_clear: jax.Array,
 ) -> jax.Array:
-    """The single-frame observation → [15 + num_beams] (SPEC §4; every distance over a fixed scale)."""
+    """The single-frame observation → [15 + num_beams] (world.md §7; every distance over a fixed scale)."""
     c, s = jnp.cos(leader[2]), jnp.sin(leader[2])
     e_x, e_y, dist = _in_leader_frame(c, s, target - leader[:2])  # target bearing ψ = atan2(e_y, e_x)
     f_x, f_y, dist_f = _in_leader_frame(c, s, follower[:2] - leader[:2])  # follower bearing β
@@ -199,7 +199,7 @@ def _observe(
 
 
 class LeaderFollowerEnv:
-    """The leader–follower world of the paper (SPEC §1–5). Stateless object; all state is in `EnvState`."""
+    """The leader–follower world of the paper (world.md §2–9). Stateless object; all state is in `EnvState`."""
 
     def __init__(self, config: EnvConfig | None = None):
         self.config = config if config is not None else EnvConfig()

@@ -18,7 +18,7 @@ WORLD_SIZE = 8.0  # m, the square workspace
 GOAL_OFFSET = 0.6  # m, the goal lies this far outside the door: (8.6, door_y)
 NUM_SEGMENTS = 7
 
-# Randomisation at strength s (SPEC §6): half-ranges and the room that must stay free.
+# Randomisation at strength s (world.md §10): half-ranges and the room that must stay free.
 WALL_Y_RANGE = 1.0
 GAP_X_RANGE = 2.0
 DOOR_Y_RANGE = 1.0
@@ -82,7 +82,7 @@ def fixed_geometry(
     door_width: float = 1.0,
     d_coll: float = 0.5,
 ) -> EnvParams:
-    """A validated fixed geometry with the SPEC start pose (2.0, 1.7, π/2)."""
+    """A validated fixed geometry with the world.md §2 start pose (2.0, 1.7, π/2)."""
     params = EnvParams(
         wall_y=float(wall_y),
         gap_x=float(gap_x),
@@ -166,7 +166,7 @@ def sample_geometry(key: jax.Array, base: EnvParams, strength: jax.Array | float
     )
 
 
-# Named evaluation geometries (SPEC §8): (gap_width, door_width), always d_coll = 0.50.
+# Named evaluation geometries (world.md §12): (gap_width, door_width), always d_coll = 0.50.
 EVAL_WIDTHS = {"easy": (3.0, 2.0), "medium": (2.5, 1.5), "hard": (2.0, 1.0), "generalization": (2.0, 1.0)}
 EVAL_D_COLL = 0.5
 

@@ -1,5 +1,5 @@
 """Reward eq. 5, every term returned separately: r = r_prog + r_orient + r_vel + r_check − r_smooth − r_lidar
-− r_safety + r_terminal. Coefficients live in `RewardConfig` (SPEC §5)."""
+− r_safety + r_terminal. Coefficients live in `RewardConfig` (world.md §8)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ REWARD_TERMS = ("r_prog", "r_orient", "r_vel", "r_check", "r_smooth", "r_lidar",
 
 @dataclasses.dataclass(frozen=True)
 class RewardConfig:
-    """Coefficients of eq. 5 (all D in SPEC §5 except the checkpoint bonuses, d_saf and the quartic form)."""
+    """Coefficients of eq. 5 (all D in world.md §8 except the checkpoint bonuses, d_saf and the quartic form)."""
 
     progress: float = 10.0
     orient: float = 0.1

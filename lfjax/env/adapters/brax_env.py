@@ -6,7 +6,7 @@
     state = jax.jit(env.step)(state, actions)                                   # actions [B] int (see below)
 
 - `reset(rng)` draws the episode's geometry from the adapter's `GeometryDistribution` with `rng` (default:
-  Hard with the SPEC §8 start jitter) and resets `FrameStack(LeaderFollowerEnv)`. Brax passes raw
+  Hard with the world.md §12 start jitter) and resets `FrameStack(LeaderFollowerEnv)`. Brax passes raw
   `jax.random.PRNGKey` keys (uint32 [2]); `EpisodeWrapper` needs them raw (it reads `rng.shape[:-1]`).
 - `step(state, action)`: `action` is an action index (an int, or a float that is rounded to the nearest int;
   shape [] or [1]), or a score vector of shape [40] (e.g. logits or a one-hot from a continuous-action agent),

@@ -9,11 +9,11 @@ or, through the registry (importing this module registers the id):
     gymnasium.make("lfjax.env.adapters.gymnasium_env:lfjax/LeaderFollower-v0", geometry="generalization")
 
 - action space `Discrete(40)` (indices into the action table); observation space a float32 `Box` of
-  36 · frame_stack (newest frame first, SPEC §4) with finite bounds: LiDAR, flags, sin/cos and the previous
+  36 · frame_stack (newest frame first, world.md §7) with finite bounds: LiDAR, flags, sin/cos and the previous
   command in their natural ranges, distances within what max_steps of travel can reach.
 - `reset(seed=...)` is deterministic: after `super().reset(seed=seed)` the JAX key is drawn from
   `self.np_random`, and the episode's geometry is sampled from the `GeometryDistribution` with it (default:
-  Hard + the SPEC §8 start jitter; `"easy"|"medium"|"hard"|"generalization"`, an `EnvParams` or a
+  Hard + the world.md §12 start jitter; `"easy"|"medium"|"hard"|"generalization"`, an `EnvParams` or a
   `GeometryDistribution`). `options={"params": EnvParams}` plays exactly that geometry and start pose.
 - `terminated` = success or collision, `truncated` = the env's time-out (500 steps by default); `info` holds
   python scalars: the reward terms `r_prog … r_terminal`, `outcome` (int), `outcome_name` (str),

@@ -1,0 +1,5 @@
+# configs/pqn.yaml with a policy snapshot every 2 chunks (20 rollouts, 164k env steps), for the time-to-solve
+# curve (scripts/time_to_solve.py). Training is the same program: the same bits as configs/pqn.yaml.
+inherit: pqn.yaml
+name: pqn_snapshots
+snapshot_every: 2

@@ -1,0 +1,132 @@
+#!/usr/bin/env python
+"""Time to solve: greedy Hard and fresh-geometry success of a run's policy snapshots against the wall-clock
+seconds (and env steps) of training at which each was taken. Prints a table, writes JSON and a figure.
+
+    python scripts/time_to_solve.py --run pqn=/work/tts/pqn --episodes 200 \\
+        --out results/time_to_solve.json --figure results/figures/time_to_solve.png
+
+`--run LABEL=DIR` (repeatable) names a run whose seeds kept snapshots (`snapshot_every`); DIR may also hold
+one run per seed as `DIR/seed<k>_run/` (seeds trained alone). A snapshot's time is the `wall_s` of the log
+line of the chunk that wrote it: seconds since that process's training loop started, the first chunk's
+compile included (`run.json` says whether seeds were trained alone or vmapped together).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+GEOMS = ("hard", "generalization")
+
+
+def seed_dirs(run: Path) -> list[Path]:
+    """Every seed<k>/ with snapshots under `run` (directly, or inside per-seed runs `seed<k>_run/`)."""
+    found = sorted(run.glob("seed*/snapshots")) + sorted(run.glob("seed*_run/seed*/snapshots"))
+    return [p.parent for p in found]
+
+
+def seed_curve(seed_dir: Path, episodes: int, key) -> list[dict]:
+    """One point per snapshot: wall_s, env_steps, episodes and greedy success on GEOMS."""
+    import lfjax
+
+    log = {r["episodes"]: r for r in map(json.loads, (seed_dir / "log.jsonl").read_text().splitlines())}
+    points = []
+    for snap in sorted((seed_dir / "snapshots").glob("ep*.msgpack")):
+        row = log[int(snap.stem[2:])]
+        policy = lfjax.load_policy(snap)
+        p = {"wall_s": row["wall_s"], "env_steps": row["env_steps"], "episodes": row["episodes"]}
+        for g in GEOMS:
+            p[g] = lfjax.evaluate(policy, g, num_episodes=episodes, key=key)["success_rate"]
+        points.append(p)
+    return points
+
+
+def first_solved(points: list[dict], target: float) -> dict | None:
+    """The first snapshot with every geometry at ≥ target (None: never)."""
+    for p in points:
+        if all(p[g] >= target for g in GEOMS):
+            return {k: p[k] for k in ("wall_s", "env_steps", "episodes")}
+    return None
+
+
+def plot(data: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, g in zip(axes, GEOMS):
+        for i, (label, seeds) in enumerate(data["runs"].items()):
+            for j, d in enumerate(seeds.values()):
+                t = [p["wall_s"] for p in d["points"]]
+                ax.plot(t, [100 * p[g] for p in d["points"]], color=colors[i % len(colors)], alpha=0.75, lw=1.2,
+                        marker=".", ms=3, label=label if j == 0 else None)
+        ax.set_xscale("log")
+        ax.set_xlabel("wall-clock seconds of training (2 CPU cores)")
+        ax.set_title(f"{g}: greedy success ({data['episodes']} episodes per point)", fontsize=9)
+        ax.axhline(100 * data["target"], color="grey", lw=0.8, ls="--")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("success %")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", action="append", required=True, help="LABEL=DIR (repeatable)")
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--target", type=float, default=0.99)
+    ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--out", default=str(ROOT / "results" / "time_to_solve.json"))
+    ap.add_argument("--figure", default=str(ROOT / "results" / "figures" / "time_to_solve.png"))
+    args = ap.parse_args(argv)
+    runs = {}
+    for item in args.run:
+        label, sep, d = item.partition("=")
+        if not sep or not seed_dirs(Path(d)):
+            print(f"error: --run must be LABEL=DIR with seed*/snapshots under DIR, got {item!r}", file=sys.stderr)
+            return 2
+        runs[label] = Path(d)
+
+    import jax
+
+    from lfjax.evaluate import EVAL_KEY
+    from lfjax.provenance import git_commit
+
+    key = jax.random.PRNGKey(EVAL_KEY if args.key is None else args.key)
+    data = {"command": "python scripts/time_to_solve.py " + " ".join(argv or sys.argv[1:]), "git_commit": git_commit(),
+            "episodes": args.episodes, "target": args.target, "key": EVAL_KEY if args.key is None else args.key,
+            "runs": {}, "summary": {}}
+    for label, run in runs.items():
+        seeds = {}
+        for sd in seed_dirs(run):
+            points = seed_curve(sd, args.episodes, key)
+            seeds[sd.name] = {"points": points, "solved_at": first_solved(points, args.target)}
+            print(f"{label} {sd.name}: {len(points)} snapshots, solved at {seeds[sd.name]['solved_at']}")
+        data["runs"][label] = seeds
+        solved = [d["solved_at"] for d in seeds.values() if d["solved_at"]]
+        data["summary"][label] = {
+            "seeds": len(seeds), "solved": len(solved),
+            "wall_s_to_solve": sorted(x["wall_s"] for x in solved),
+            "env_steps_to_solve": sorted(x["env_steps"] for x in solved),
+            "median_env_steps_to_solve": float(np.median([x["env_steps"] for x in solved])) if solved else None,
+        }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(data, indent=1) + "\n")
+    plot(data, Path(args.figure))
+    print(json.dumps(data["summary"], indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
