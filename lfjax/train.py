@@ -179,7 +179,9 @@ class Learner:
         out["is_weight_min"] = jnp.min(jnp.where(m["updated"] > 0, m["is_weight_min"], 1.0))
         for k in REWARD_TERMS:
             out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
-        st = cur.stage(self.config.curriculum, c.episodes)
+        # The stage of the last episode trained (not of the next one): a run that ends at a phase boundary logs the
+        # phase it trained in.
+        st = cur.stage(self.config.curriculum, jnp.minimum(c.episodes, self.config.episodes - 1))
         out.update(
             episodes=c.episodes, env_steps=c.env_steps, updates=c.train.updates, phase=st.phase,
             gap_width=st.gap_width, door_width=st.door_width, strength=st.strength,

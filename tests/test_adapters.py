@@ -23,6 +23,13 @@ def test_import_lfjax_env_does_not_import_brax():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_gymnasium_make_works_after_import_lfjax_alone():
+    """`import lfjax` registers the id; the adapter module is imported only when the env is made."""
+    code = ("import sys, gymnasium, lfjax; assert 'lfjax.env.adapters.gymnasium_env' not in sys.modules; "
+            "env = gymnasium.make('lfjax/LeaderFollower-v0'); obs, _ = env.reset(seed=0); assert obs.shape == (108,)")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
 def test_check_env_passes():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no checker warning either ...

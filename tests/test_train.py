@@ -62,6 +62,18 @@ def test_finished_seed_stops_changing(smoke):
     assert int(m["live_steps"]) == 0 and int(c2.env_steps) == int(c.env_steps)
 
 
+def test_a_run_ending_at_a_phase_boundary_logs_the_phase_it_trained_in():
+    """configs/quick.yaml's shape (phase 1 ends where the budget does): the last chunk reports phase 1, not 3."""
+    learner = Learner(load_config(SMOKE, {"episodes": 12, "curriculum": {"phase1_end": 12, "phase2_end": 12}}))
+    chunk = jax.jit(learner.chunk)
+    c = jax.jit(learner.init)(jax.random.PRNGKey(0))
+    phases = []
+    while not bool(c.finished):
+        c, m = chunk(c)
+        phases.append(int(m["phase"]))
+    assert int(c.episodes) >= 12 and set(phases) == {1}
+
+
 def test_run_exports_policies_and_logs(tmp_path, smoke):
     out = tmp_path / "run"
     res = run_experiment(smoke, [0, 1], out, progress=False)
