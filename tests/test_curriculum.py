@@ -1,6 +1,7 @@
 """The three-phase curriculum as a function of the global episode count."""
 
-import chex
+import math
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -61,16 +62,36 @@ def test_custom_schedule_and_final_strength():
     assert int(curriculum.stage(cfg, 49).phase) == 1 and int(curriculum.stage(cfg, 50).phase) == 3
 
 
-def test_stage_geometry_is_valid():
-    for ep in (0, 15_000, 30_000):
-        st = curriculum.stage(CFG, ep)
-        base = curriculum.stage_base(st)
-        np.testing.assert_allclose(float(base.gap_width), float(st.gap_width))
-        keys = jax.random.split(jax.random.PRNGKey(ep), 32)
-        p = jax.vmap(curriculum.sample_episode_params, in_axes=(0, None))(keys, st)
-        geometry.validate_params(jax.device_get(p))
-        q = jax.vmap(GeometryDistribution(base, st.strength).sample)(keys)
-        chex.assert_trees_all_close(p, q)
+@pytest.mark.parametrize("ep, gap, door, d_coll, s", [
+    (0, 3.0, 2.0, 0.35, 0.0), (15_000, 2.75, 1.75, 0.50, 0.25), (30_000, 2.0, 1.0, 0.50, 1.0),
+])
+def test_stage_geometry_against_hand_values(ep, gap, door, d_coll, s):
+    """A stage's base is the §2 default layout with the stage's widths and d_coll; its episodes (through
+    `sample_episode_params` and through the `GeometryDistribution` the learner builds) keep those widths and
+    d_coll and move walls and start only within strength s (world.md §10)."""
+    st = curriculum.stage(CFG, ep)
+    base = curriculum.stage_base(st)
+    got = [float(getattr(base, f)) for f in ("wall_y", "gap_x", "door_y", "start_x", "start_y", "start_theta")]
+    np.testing.assert_allclose(got, [4.0, 4.0, 6.5, 2.0, 1.7, math.pi / 2], atol=1e-6)
+    np.testing.assert_allclose([float(base.gap_width), float(base.door_width), float(base.d_coll)], [gap, door, d_coll],
+                               atol=1e-5)
+    keys = jax.random.split(jax.random.PRNGKey(ep), 64)
+    for draw in (lambda k: curriculum.sample_episode_params(k, st), GeometryDistribution(base, st.strength).sample):
+        p = jax.device_get(jax.vmap(draw)(keys))
+        geometry.validate_params(p)
+        np.testing.assert_allclose(p.gap_width, gap, atol=1e-5)
+        np.testing.assert_allclose(p.door_width, door, atol=1e-5)
+        np.testing.assert_allclose(p.d_coll, d_coll, atol=1e-6)
+        tol = 1e-5
+        assert np.all(np.abs(p.wall_y - 4.0) <= 1.0 * s + tol) and np.all(np.abs(p.gap_x - 4.0) <= 2.0 * s + tol)
+        assert np.all(np.abs(p.door_y - 6.5) <= 1.0 * s + tol)
+        assert np.all(np.abs(p.start_x - 2.0) <= 0.10 + 0.40 * s + tol)
+        assert np.all(np.abs(p.start_theta - math.pi / 2) <= math.radians(5 + 25 * s) + tol)
+        assert np.ptp(p.start_x) > 0.10 + 0.40 * s  # the start jitter is used (64 draws over ± that range)
+        if s == 0:  # phase 1: only the start moves
+            np.testing.assert_array_equal([p.wall_y, p.gap_x, p.door_y], np.broadcast_to([[4.0], [4.0], [6.5]], (3, 64)))
+        else:
+            assert np.ptp(p.wall_y) > s and np.ptp(p.gap_x) > 2 * s
 
 
 @pytest.mark.parametrize(

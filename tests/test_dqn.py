@@ -22,8 +22,21 @@ def test_network_shapes_and_dueling_identity():
     assert "LayerNorm" in names
     # eq. 3: Q − mean_a Q equals A − mean_a A; the value stream is the mean of Q over actions.
     x = jax.random.normal(jax.random.PRNGKey(1), (4, 108))
-    q = net.apply(params, x)
+    q, state = net.apply(params, x, capture_intermediates=True, mutable=["intermediates"])
     assert q.shape == (4, 40)
+    value, adv = _dueling_streams(state["intermediates"])
+    np.testing.assert_allclose(np.asarray(q - q.mean(-1, keepdims=True)), np.asarray(adv - adv.mean(-1, keepdims=True)),
+                               atol=1e-5)
+    np.testing.assert_allclose(np.asarray(q.mean(-1)), np.asarray(value[:, 0]), atol=1e-5)  # V = mean_a Q
+    assert float(jnp.std(adv.mean(-1))) > 1e-3  # mean_a A varies over the batch: V = mean_a Q is not V = mean_a (V + A)
+
+
+def _dueling_streams(intermediates: dict) -> tuple[jax.Array, jax.Array]:
+    """The value (1 output) and advantage (40 outputs) head outputs among the captured Dense layers."""
+    dense = {k: v["__call__"][0] for k, v in intermediates.items() if k.startswith("Dense_")}
+    (value,) = [y for y in dense.values() if y.shape[-1] == 1]
+    (adv,) = [y for y in dense.values() if y.shape[-1] == 40]
+    return value, adv
 
 
 def test_double_q_target_uses_online_argmax_and_target_value():
@@ -33,6 +46,20 @@ def test_double_q_target_uses_online_argmax_and_target_value():
     np.testing.assert_allclose(td_targets(q_online, q_target, r, d, 0.5, True), [1.0 + 0.5 * 3.0])
     np.testing.assert_allclose(td_targets(q_online, q_target, r, d, 0.5, False), [1.0 + 0.5 * 10.0])
     np.testing.assert_allclose(td_targets(q_online, q_target, r, jnp.array([0.0]), 0.5, True), [1.0])
+
+
+def test_double_and_vanilla_targets_on_a_batch_match_a_hand_computation():
+    """Several rows, γ = 0.9, discounts 1 and 0 mixed; the online and target argmaxes differ in every row."""
+    q_online = jnp.array([[1.0, 5.0, 2.0], [0.0, -1.0, 3.0], [4.0, 2.0, 1.0], [-2.0, -3.0, -1.0]])
+    q_target = jnp.array([[10.0, 3.0, 7.0], [2.0, 8.0, -4.0], [0.5, 6.0, 9.0], [1.0, 5.0, 0.0]])
+    r = jnp.array([1.0, -0.5, 2.0, 0.25])
+    d = jnp.array([1.0, 0.0, 1.0, 1.0])
+    # Double-Q: a* = argmax online = [1, 2, 0, 2], evaluated by the target net: [3, -4, 0.5, 0].
+    double = [1.0 + 0.9 * 3.0, -0.5, 2.0 + 0.9 * 0.5, 0.25 + 0.9 * 0.0]
+    # vanilla: max over the target net = [10, 8, 9, 5].
+    vanilla = [1.0 + 0.9 * 10.0, -0.5, 2.0 + 0.9 * 9.0, 0.25 + 0.9 * 5.0]
+    np.testing.assert_allclose(td_targets(q_online, q_target, r, d, 0.9, True), double, rtol=1e-6)
+    np.testing.assert_allclose(td_targets(q_online, q_target, r, d, 0.9, False), vanilla, rtol=1e-6)
 
 
 def test_loss_is_importance_weighted_huber():

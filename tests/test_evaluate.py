@@ -43,3 +43,10 @@ def test_cached_rollout_acts_with_the_given_parameters():
     ra = rollout_episodes(a, dist, 8, jax.random.PRNGKey(3), EnvConfig())
     rb = rollout_episodes(b, dist, 8, jax.random.PRNGKey(3), EnvConfig())
     assert not np.array_equal(np.asarray(ra["ret"]), np.asarray(rb["ret"]))
+
+
+def test_validation_key_is_not_the_evaluation_key():
+    """Choosing among policies on the test set's key would make the reported test numbers selected ones."""
+    from lfjax.evaluate import EVAL_KEY, VALIDATION_KEY
+
+    assert VALIDATION_KEY != EVAL_KEY

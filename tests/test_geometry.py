@@ -120,20 +120,37 @@ def test_full_strength_covers_the_ranges():
     assert np.ptp(p.wall_y) > 1.0 and np.ptp(p.gap_x) > 2.0 and np.ptp(p.door_y) > 0.5
 
 
-def test_sampling_is_deterministic_and_key_dependent():
+_U_A = [1.0, -1.0, 1.0, 0.5, -0.5, -1.0]
+_HARD_AT_1 = (5.0, 2.0, 7.0, 2.25, 1.45, math.pi / 3)  # wall +1; gap_x −2; door_y +1 clipped to 8 − 0.5 − 0.5
+_HARD_AT_0 = (4.0, 4.0, 6.5, 2.05, 1.65, math.pi / 2 - math.radians(5))  # start jitter ± 0.10 m, ± 5° only
+
+
+@pytest.mark.parametrize("name, strength, u, expected", [
+    ("hard", 1.0, _U_A, _HARD_AT_1),
+    ("hard", 5.0, _U_A, _HARD_AT_1),  # strength clipped to 1
+    ("hard", 0.0, _U_A, _HARD_AT_0),
+    ("hard", -1.0, _U_A, _HARD_AT_0),  # and to 0
+    # s = 0.5: wall 4 − 0.3, gap_x 4 + 0.9, door_y 6.5 − 0.5; start ± 0.30 m, ± 17.5°
+    ("hard", 0.5, [-0.6, 0.9, -1.0, -1.0, 1.0, 0.2], (3.7, 4.9, 6.0, 1.7, 2.0, math.pi / 2 + math.radians(3.5))),
+    # Easy's 2 m door: the wall stops at 8 − 0.5 − 2 − 1 = 4.5 and the door is pinned at 4.5 + 1 + 1 = 6.5
+    ("easy", 1.0, [1.0, 0.0, -1.0, 0.0, 0.0, 0.0], (4.5, 4.0, 6.5, 2.0, 1.7, math.pi / 2)),
+])
+def test_sampling_closed_form_against_hand_values(monkeypatch, name, strength, u, expected):
+    """world.md §10's closed form, with the six uniform draws fixed by hand (widths and d_coll pass through)."""
+    monkeypatch.setattr(jax.random, "uniform", lambda key, shape, dtype, lo, hi: jnp.asarray(u, dtype))
+    base = eval_params(name)
+    for p in (geometry.sample_geometry(jax.random.PRNGKey(0), base, strength),
+              GeometryDistribution(base, strength).sample(jax.random.PRNGKey(0))):
+        got = [float(getattr(p, f)) for f in ("wall_y", "gap_x", "door_y", "start_x", "start_y", "start_theta")]
+        np.testing.assert_allclose(got, expected, atol=1e-6)
+        np.testing.assert_allclose([float(p.gap_width), float(p.door_width), float(p.d_coll)],
+                                   [base.gap_width, base.door_width, 0.5])
+
+
+def test_sampling_is_key_dependent():
     dist = GeometryDistribution(eval_params("hard"), 1.0)
-    a, b = dist.sample(jax.random.PRNGKey(7)), dist.sample(jax.random.PRNGKey(7))
-    chex.assert_trees_all_equal(a, b)
-    c = dist.sample(jax.random.PRNGKey(8))
-    assert float(a.gap_x) != float(c.gap_x)
-    chex.assert_trees_all_equal(a, geometry.sample_geometry(jax.random.PRNGKey(7), eval_params("hard"), 1.0))
-
-
-def test_strength_is_clipped():
-    base = eval_params("hard")
-    k = jax.random.PRNGKey(3)
-    chex.assert_trees_all_close(geometry.sample_geometry(k, base, 5.0), geometry.sample_geometry(k, base, 1.0))
-    chex.assert_trees_all_close(geometry.sample_geometry(k, base, -1.0), geometry.sample_geometry(k, base, 0.0))
+    a, c = dist.sample(jax.random.PRNGKey(7)), dist.sample(jax.random.PRNGKey(8))
+    assert float(a.gap_x) != float(c.gap_x) and float(a.wall_y) != float(c.wall_y)
 
 
 @settings(max_examples=25, deadline=None)
@@ -157,8 +174,12 @@ _reset_batch = jax.jit(jax.vmap(lambda p: _env.reset(jax.random.PRNGKey(0), p)))
 
 # ---------------------------------------------------------------- validation
 def test_fixed_geometry_defaults():
+    """world.md §2's default (= Hard) layout and start pose."""
     p = fixed_geometry()
-    assert p == EnvParams()
+    assert (p.wall_y, p.gap_x, p.gap_width, p.door_y, p.door_width, p.d_coll) == (4.0, 4.0, 2.0, 6.5, 1.0, 0.5)
+    assert (p.start_x, p.start_y, p.start_theta) == (2.0, 1.7, math.pi / 2)
+    q = fixed_geometry(wall_y=3.5, gap_x=5.0, gap_width=2.5, door_y=6.0, door_width=1.5, d_coll=0.35)
+    assert (q.wall_y, q.gap_x, q.gap_width, q.door_y, q.door_width, q.d_coll) == (3.5, 5.0, 2.5, 6.0, 1.5, 0.35)
 
 
 @pytest.mark.parametrize(

@@ -182,3 +182,59 @@ def test_one_step_replay_equals_the_base_batch():
     i1, b1, w1 = one.sample(s1, k, 16, 0.5)
     i0, b0, w0 = base.sample(s0, k, 16, 0.5)
     chex.assert_trees_all_equal((i1, b1, w1), (i0, b0, w0))
+
+
+def test_importance_weights_scale_each_samples_gradient():
+    """dqn_loss: scaling one sample's weight by k scales its gradient contribution by k (and the weight picks
+    which sample contributes)."""
+    from lfjax.agent.dqn import dqn_loss
+    from lfjax.agent.networks import QNetwork
+    from lfjax.agent.replay import Batch
+
+    net = QNetwork(num_actions=4, hidden=8, num_layers=1, head_hidden=8)
+    k = jax.random.split(jax.random.PRNGKey(0), 4)
+    params, target = net.init(k[0], jnp.zeros((1, D))), net.init(k[1], jnp.zeros((1, D)))
+    batch = Batch(obs=jax.random.normal(k[2], (3, D)), action=jnp.array([0, 2, 3]), reward=jnp.array([0.3, -0.2, 0.1]),
+                  discount=jnp.array([1.0, 0.0, 1.0]), next_obs=jax.random.normal(k[3], (3, D)))
+    grad = jax.jit(jax.grad(lambda p, w: dqn_loss(p, target, batch, w, net.apply, 0.9, True, 1.0)[0]))
+    flat = lambda g: np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(g)])  # noqa: E731
+    g = [flat(grad(params, jnp.eye(3)[i])) for i in range(3)]
+    assert all(np.linalg.norm(x) > 1e-4 for x in g)
+    assert np.linalg.norm(g[0] - g[1]) > 1e-4  # one-hot weights select different samples
+    np.testing.assert_allclose(flat(grad(params, 3.0 * jnp.eye(3)[1])), 3.0 * g[1], rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(flat(grad(params, jnp.array([2.0, 0.0, 0.5]))), 2.0 * g[0] + 0.5 * g[2], rtol=1e-4, atol=1e-6)
+
+
+def test_update_priorities_writes_exactly_the_sampled_slots():
+    buf = PrioritizedReplay(CAP, D, F)
+    state = _add(buf, buf.init(), 40, 0)
+    rng = np.random.default_rng(0)
+    state = buf.update_priorities(state, jnp.arange(40), jnp.asarray(rng.exponential(size=40), jnp.float32))
+    idx, _, _ = buf.sample(state, jax.random.PRNGKey(2), 8, 0.4)
+    idx = np.asarray(idx)
+    assert len(set(idx.tolist())) == 8  # distinct, so every write is observable
+    td = np.array([0.0, -0.5, 1.0, 2.5, -3.0, 0.1, 7.0, -0.01], np.float32)
+    new = buf.update_priorities(state, jnp.asarray(idx), jnp.asarray(td))
+    before, after = np.asarray(state.priority), np.asarray(new.priority)
+    changed = np.flatnonzero(before != after)
+    assert set(changed.tolist()) <= set(idx.tolist())
+    keep = np.setdiff1d(np.arange(CAP), idx)
+    np.testing.assert_array_equal(after[keep], before[keep])  # every other slot untouched, unfilled ones at 0
+    np.testing.assert_allclose(after[idx], (np.abs(td) + 1e-6) ** 0.6, rtol=1e-6)
+    np.testing.assert_allclose(float(new.max_priority), max(float(state.max_priority), (7.0 + 1e-6) ** 0.6), rtol=1e-6)
+
+
+def test_per_importance_weights_are_n_p_to_the_minus_beta_over_the_batch_max():
+    """A hand-made buffer (N = 50 filled slots of 64, known priorities): w_i = (N·P(i))^−β / max_batch."""
+    n, beta = 50, 0.7
+    buf = PrioritizedReplay(CAP, D, F)
+    prio = np.zeros(CAP, np.float32)
+    prio[:n] = np.linspace(0.05, 3.0, n, dtype=np.float32)[np.random.default_rng(1).permutation(n)]
+    state = buf.init().replace(priority=jnp.asarray(prio), size=jnp.int32(n), insert_pos=jnp.int32(n))
+    idx, _, w = buf.sample(state, jax.random.PRNGKey(5), 16, jnp.float32(beta))
+    idx, w = np.asarray(idx), np.asarray(w)
+    assert (idx < n).all()
+    p = prio.astype(np.float64) / prio.sum()
+    raw = (n * p[idx]) ** -beta
+    np.testing.assert_allclose(w, raw / raw.max(), rtol=1e-5)
+    assert w.min() < 0.5  # the batch spans priorities far enough apart for the test to see the weights

@@ -247,3 +247,96 @@ def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(smoke):
     b = jax.tree_util.tree_leaves(jax.tree_util.tree_map(lambda x: x[1:], two.train.params))
     for x, y in zip(a, b):
         np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-3, atol=1e-4)
+
+
+# ------------------------------------------------------------------ what Learner.step stores as the discount
+BOUNDARY = 12  # one vector step of the smoke config's 12 envs ending together
+
+
+@pytest.fixture(scope="module")
+def stored_transitions():
+    """Smoke learner with max_steps 3 and d_coll 0.35 → 2.9 once `BOUNDARY` episodes are done: the first
+    episodes all time out (step 3); those started after the switch are at once inside the 2.9 m LiDAR margin
+    (walls are ≤ 2 m from the start), a leader collision on their first step. Per vector step: the ring slots
+    it wrote, their stored discount, and the env's flags/outcome/geometry for those transitions."""
+    cfg = load_config(SMOKE, {"episodes": 1000, "env": {"max_steps": 3},
+                              "curriculum": {"phase1_end": BOUNDARY, "phase2_end": BOUNDARY, "d_coll": [0.35, 2.9]}})
+    learner = Learner(cfg)
+    step = jax.jit(learner.step)
+    c = jax.jit(learner.init)(jax.random.PRNGKey(0))
+    rows, start_count = [], np.zeros(cfg.num_envs, int)  # the episode count each env's episode was drawn at
+    for _ in range(8):
+        slots = (int(c.replay.insert_pos) + np.arange(cfg.num_envs)) % cfg.replay.capacity
+        d_coll = np.asarray(c.env_state.inner.inner.params.d_coll)  # the running episodes' geometry
+        length = np.asarray(c.env_state.ep_length) + 1
+        episodes_before = int(c.episodes)
+        c, _ = step(c)
+        s = c.env_state
+        rows.append(dict(discount=np.asarray(c.replay.discount)[slots], terminated=np.asarray(s.terminated),
+                         truncated=np.asarray(s.truncated), outcome=np.asarray(s.info["outcome"]),
+                         lidar_min=np.asarray(s.info["lidar_min"]), d_coll=d_coll, length=length,
+                         start_count=start_count.copy()))
+        start_count = np.where(rows[-1]["terminated"] | rows[-1]["truncated"], episodes_before, start_count)
+    return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
+
+
+def test_time_outs_are_stored_with_discount_one(stored_transitions):
+    t = stored_transitions
+    timed_out = t["truncated"]
+    assert timed_out.sum() >= 12 and (t["length"][timed_out] == 3).all()  # every first episode timed out at step 3
+    np.testing.assert_array_equal(t["discount"][timed_out], 1.0)  # a time-out still bootstraps
+    np.testing.assert_array_equal(t["discount"][~(t["terminated"] | timed_out)], 1.0)
+
+
+def test_terminal_transitions_are_stored_with_discount_zero(stored_transitions):
+    from lfjax.env.env import OUTCOMES
+
+    t = stored_transitions
+    hit = t["terminated"]
+    assert hit.sum() >= 12
+    assert (t["outcome"][hit] == OUTCOMES.index("collision_leader")).all()
+    assert (t["d_coll"][hit] == np.float32(2.9)).all() and (t["lidar_min"][hit] < 2.9).all()  # the LiDAR margin
+    assert (t["length"][hit] == 1).all()  # on the episode's first step
+    np.testing.assert_array_equal(t["discount"][hit], 0.0)  # a terminal stops bootstrapping
+    assert not (t["terminated"] & t["truncated"]).any()
+
+
+def test_training_env_switches_d_coll_at_the_phase_boundary(stored_transitions):
+    """The geometry the env really ran: an episode drawn (at init or at an auto-reset) while fewer than
+    `BOUNDARY` episodes were done has d_coll 0.35, one drawn after has 2.9."""
+    t = stored_transitions
+    after = t["start_count"] >= BOUNDARY
+    assert after.any() and (~after).any()
+    np.testing.assert_array_equal(t["d_coll"], np.where(after, np.float32(2.9), np.float32(0.35)))
+
+
+# ------------------------------------------------------------------ schedules and curriculum, configs/paper.yaml
+@pytest.fixture(scope="module")
+def paper_learner():
+    return Learner(load_config(ROOT / "configs" / "paper.yaml"))
+
+
+def test_epsilon_and_beta_follow_the_episode_count(paper_learner):
+    """ε 1.0 → 0.02 over the first 10k episodes, β 0.4 → 1.0 over the 40k-episode budget (world.md §11)."""
+    eps = [float(paper_learner.epsilon(jnp.int32(e))) for e in (0, 5_000, 10_000, 20_000, 10**6)]
+    np.testing.assert_allclose(eps, [1.0, 0.51, 0.02, 0.02, 0.02], rtol=1e-6)
+    beta = [float(paper_learner.beta(jnp.int32(e))) for e in (0, 10_000, 20_000, 40_000, 80_000)]
+    np.testing.assert_allclose(beta, [0.4, 0.55, 0.7, 1.0, 1.0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("episodes, d_coll, gap, door, strength", [
+    (0, 0.35, 3.0, 2.0, 0.0),
+    (9_999, 0.35, 3.0, 2.0, 0.0),
+    (10_000, 0.50, 3.0, 2.0, 0.0),
+    (20_000, 0.50, 2.5, 1.5, 0.5),
+    (29_999, 0.50, 2.0 + 1 / 20_000, 1.0 + 1 / 20_000, 1 - 1 / 20_000),
+    (30_000, 0.50, 2.0, 1.0, 1.0),
+    (50_000, 0.50, 2.0, 1.0, 1.0),
+])
+def test_training_distribution_follows_the_paper_curriculum(paper_learner, episodes, d_coll, gap, door, strength):
+    dist = paper_learner.distribution(jnp.int32(episodes))
+    got = [float(x) for x in (dist.base.d_coll, dist.base.gap_width, dist.base.door_width, dist.strength)]
+    np.testing.assert_allclose(got, [d_coll, gap, door, strength], atol=1e-5)
+    # and the geometries drawn from it carry those widths and d_coll
+    p = dist.sample(jax.random.PRNGKey(episodes))
+    np.testing.assert_allclose([float(p.d_coll), float(p.gap_width), float(p.door_width)], [d_coll, gap, door], atol=1e-5)

@@ -134,9 +134,9 @@ class PrioritizedReplay(UniformReplay):
         u = (jnp.arange(batch_size, dtype=jnp.float32) + jax.random.uniform(key, (batch_size,))) / batch_size
         idx = self._search(state, u)  # [B]
         prio = state.priority[idx]  # [B], > 0
-        # w_i = (N·P(i))^−β, normalised by the batch's max. (Normalising by the buffer-wide max, i.e. by the
-        # smallest priority ever stored, lets the odd near-zero-priority sample outweigh the rest of its batch
-        # by 10³–10⁴ and starves Adam of signal: measured here, Q drifted to ≈690 with success 0.)
+        # w_i = (N·P(i))^−β, normalised by the batch's max. Normalising by the buffer-wide max instead differs
+        # only by one scalar per batch (ratios within a batch are the same); a first version did that and Q
+        # drifted to ≈690, the cause not isolated (README, "PER and β").
         weights = (jnp.min(prio) / prio) ** beta
         return idx, self._gather(state, idx), weights.astype(jnp.float32)
 
