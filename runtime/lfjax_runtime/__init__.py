@@ -1,0 +1,15 @@
+"""lfjax-runtime: run an exported lfjax leader policy on a robot with numpy only (no JAX).
+
+    from lfjax_runtime import LeaderPolicy, Mission
+    policy = LeaderPolicy.load("pqn_seed0")                        # a folder written by scripts/export_policy.py
+    mission = Mission.from_centres(gap_centre=(4.0, 4.0), door_centre=(8.0, 6.5))
+    policy.reset()
+    v, omega = policy.act(scan, (x, y, theta), (fx, fy), mission)  # every 0.1 s
+"""
+
+from lfjax_runtime.network import q_values
+from lfjax_runtime.observation import Mission, ObservationConfig, relative_pose, resample_scan
+from lfjax_runtime.policy import LaserScan, LeaderPolicy
+
+__all__ = ["LaserScan", "LeaderPolicy", "Mission", "ObservationConfig", "q_values", "relative_pose", "resample_scan"]
+__version__ = "0.1.0"
