@@ -28,6 +28,7 @@ from lfjax.policy import Policy
 
 EVAL_KEY = 20_240_601  # the default fixed evaluation key (the test set)
 VALIDATION_KEY = 7_001  # a different fixed key for choosing among policies (scripts/select_policy.py)
+CLEAN_TEST_KEY = 31_337_2026  # used for nothing but the README's headline rows (never for choosing a config)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:

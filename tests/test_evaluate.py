@@ -47,6 +47,7 @@ def test_cached_rollout_acts_with_the_given_parameters():
 
 def test_validation_key_is_not_the_evaluation_key():
     """Choosing among policies on the test set's key would make the reported test numbers selected ones."""
-    from lfjax.evaluate import EVAL_KEY, VALIDATION_KEY
+    from lfjax.evaluate import CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY
 
     assert VALIDATION_KEY != EVAL_KEY
+    assert len({CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY, 1}) == 4  # 1: the earlier second test draw
