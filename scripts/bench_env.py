@@ -3,7 +3,8 @@
     .venv/bin/python scripts/bench_env.py [--out results/bench_env.json] [--steps 200] [--batches 12 4096]
 
 Measures, on the default JAX device:
-- env steps/s of `make_training_env(EnvConfig(), frame_stack=3, num_envs=B)` (VmapEnv ∘ FrameStack ∘ AutoReset)
+- env steps/s of `make_training_env(EnvConfig(), frame_stack=3, num_envs=B)` (EpisodeStats ∘ VmapEnv ∘ FrameStack
+  ∘ AutoReset; `results/bench_env.json` predates EpisodeStats, whose bookkeeping was in the learner's step then)
   stepped with uniformly random actions under the curriculum stage of episode 20,000, inside one jitted
   `lax.scan` of K steps (steps/s = B·K / time, best of `--repeats` after a warm-up compile); the actions and
   per-step keys are drawn before the scan, so only the env stack is timed;
