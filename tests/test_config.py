@@ -3,6 +3,7 @@
 import glob
 
 import pytest
+import yaml
 
 from lfjax.config import TrainConfig, config_diff, from_dict, load_config, to_dict
 from lfjax.experiment import parse_seeds
@@ -106,3 +107,27 @@ def test_defaults_are_the_paper_numbers():
     assert (c.agent.lr, c.agent.tau, c.agent.gamma, c.replay.capacity, c.replay.batch_size) == (5e-4, 0.005, 0.99, 100_000, 128)
     assert (c.replay.alpha, c.replay.beta_start, c.replay.beta_end) == (0.6, 0.4, 1.0)
     assert (c.num_envs, c.frame_stack, c.episodes) == (12, 3, 40_000)
+
+
+def test_paper_yaml_matches_world_md_field_by_field():
+    """configs/paper.yaml against the field table in docs/world.md §11 (the project's own spec)."""
+    import re
+    from pathlib import Path
+
+    text = Path("docs/world.md").read_text()
+    start = text.index("### `configs/paper.yaml`, field by field")
+    section = text[start:text.index("Replay storage:", start)]
+    rows = re.findall(r"^\| `([a-z_.0-9]+)` \| ([^|]+) \| [^|]+ \|$", section, re.M)
+    assert len(rows) >= 50
+    flat = {}
+
+    def walk(d, prefix=""):
+        for k, v in d.items():
+            walk(v, f"{prefix}{k}.") if isinstance(v, dict) else flat.__setitem__(prefix + k, v)
+
+    walk(to_dict(load_config("configs/paper.yaml")))
+    for field, value in rows:
+        want = yaml.safe_load(value.strip())
+        assert field in flat, field
+        got = flat[field]
+        assert got == want or (isinstance(want, float) and abs(got - want) < 1e-12), (field, got, want)
