@@ -1,4 +1,5 @@
-# The README's default run (`python scripts/run.py`): the full architecture on the phase-1 geometry
+# The DQN's small run (`python scripts/run.py --config configs/quick.yaml`; the README default before PQN):
+# the full architecture on the phase-1 geometry
 # (gap 3.0, door 2.0, d_coll 0.35, start jitter only), 3,000 episodes, ε decayed over the first 1,500, and
 # PER with full importance-sampling correction (β = 1 throughout): with the paper's β = 0.4 → 1 this short
 # run rises to 28% success by episode 280 and then collapses as Q inflates (see README, "PER and β").

@@ -19,7 +19,7 @@
 # A small training run of the full architecture (Dueling Double DQN + PER + 3-frame stacking + golden-ratio
 # actions) on the phase-1 geometry, then its learning curve and a greedy evaluation. This is
 # `configs/quick.yaml` with a smaller budget: `EPISODES` below (600 is enough to see success rise; the
-# README default uses 3,000). The whole training loop is one compiled `jax.lax.scan` per chunk.
+# DQN's small run uses 3,000). The whole training loop is one compiled `jax.lax.scan` per chunk.
 
 # %%
 # On Colab only: install the package (elsewhere it is expected to be installed already, e.g. `pip install -e .`).

@@ -70,7 +70,7 @@ for path in sorted(RESULTS.glob("eval_*_all.json")):
         rows.setdefault(name, {g: per_geometry[g]["success_rate"] for g in GEOMETRIES})
 quick = RESULTS / "quick" / "eval_all.json"
 if quick.is_file():
-    rows["quick (README default)"] = {g: json.loads(quick.read_text())["results"]["seed0"][g]["success_rate"]
+    rows["quick (the DQN's small run)"] = {g: json.loads(quick.read_text())["results"]["seed0"][g]["success_rate"]
                                       for g in GEOMETRIES}
 print(f"{'policy':<28}" + "".join(f"{g:>16}" for g in GEOMETRIES))
 for name, r in rows.items():
