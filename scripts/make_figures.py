@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_profiles
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
-GEOMETRIES = ("easy", "medium", "hard", "generalization")
 # Every run of the paper's protocol, in table order.
 ORDER = ["full", "full_beta1", "no_dueling", "no_dueling_beta1", "no_per", "no_stacking", "no_golden_ratio",
          "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm", "no_curriculum", "full_goal_target"]
@@ -36,28 +37,6 @@ PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)", "pqn_un
                "pqn_plain_head": "No Dueling (plain head)", "pqn_no_layernorm": "no LayerNorm",
                "pqn_curriculum": "the paper's curriculum added"}
 CONTROLLERS = ("waypoint", "apf", "random")
-# The paper's own numbers (Table 2, Hard; §5.2), shown beside ours for comparison — never used as ours.
-PAPER = {
-    "full": {"success": 100.0, "collision": 0.0, "time": "22.6 ± 0.5", "final": "0.25 ± 0.02", "generalization": 74.0},
-    "no_dueling": {"success": 71.2, "collision": 28.8, "time": "30.1 ± 0.8", "final": "0.60 ± 0.54"},
-    "no_per": {"success": 100.0, "collision": 0.0, "time": "23.8 ± 0.7", "final": "0.26 ± 0.03"},
-    "no_stacking": {"success": 0.0, "collision": 100.0, "time": "–", "final": "7.58 ± 0.14"},
-    "no_golden_ratio": {"success": 0.0, "collision": 100.0, "time": "–", "final": "5.63 ± 0.23"},
-    "vanilla_dqn": {"easy": 68.0, "global": 34.0},
-    "apf": {"success": 0.0},
-}
-
-
-def bootstrap_ci(values: list[float], n: int = 10_000, seed: int = 0) -> list[float] | None:
-    """95% percentile bootstrap interval of the mean across seeds."""
-    v = np.asarray([x for x in values if x is not None], float)
-    if v.size == 0:
-        return None
-    if v.size == 1:
-        return [float(v[0]), float(v[0])]
-    rng = np.random.default_rng(seed)
-    means = rng.choice(v, size=(n, v.size), replace=True).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
 
 
 def _file_hash(path: Path) -> str:
@@ -75,22 +54,6 @@ def evaluate_cached(name: str, make_policy, cache_key: str, episodes: int) -> di
     cache.parent.mkdir(parents=True, exist_ok=True)
     cache.write_text(json.dumps(out, indent=1))
     return out
-
-
-def aggregate(per_seed: dict[str, dict]) -> dict:
-    """Mean and bootstrap interval across seeds of every numeric metric, per geometry."""
-    agg = {}
-    for g in GEOMETRIES:
-        rows = [m[g] for m in per_seed.values()]
-        out = {"seeds": len(rows), "episodes_per_seed": rows[0]["num_episodes"]}
-        for k in ("success_rate", "collision_rate", "timeout_rate", "collision_leader_rate",
-                  "collision_follower_rate", "collision_robots_rate", "time_to_goal_mean", "final_distance_mean"):
-            vals = [r[k] for r in rows if r[k] is not None]
-            out[k] = float(np.mean(vals)) if vals else None
-            out[k + "_ci95_seeds"] = bootstrap_ci(vals)
-        agg[g] = out
-    agg["global_success_rate"] = float(np.mean([agg[g]["success_rate"] for g in GEOMETRIES]))
-    return agg
 
 
 def read_log(path: Path) -> list[dict]:
@@ -155,7 +118,7 @@ def main() -> None:
         p.name for p in runs.glob("*") if p.is_dir() and p.name not in known) if runs.is_dir() else []
     if args.variants:
         variants = [v for v in variants if v in args.variants.split(",")]
-    table = {"variants": {}, "controllers": {}, "paper": PAPER, "episodes": args.episodes,
+    table = {"variants": {}, "controllers": {}, "paper": paper_reference(), "episodes": args.episodes,
              "command": f"python scripts/make_figures.py --episodes {args.episodes}"
                         + (f" --results {args.results}" if Path(args.results) != ROOT / "results" else ""),
              "git_commit": git_commit(),
@@ -252,6 +215,19 @@ def render_markdown(table: dict) -> str:
               "(ours): our own variants aimed at generalization (issue 4 §4; configs/<name>.yaml), not rows of the "
               "paper. Controllers: 95% Wilson interval over episodes."]
     lines += [f"(diagnostic) {v}: {why}" for v, why in DIAGNOSTIC.items() if v in table["variants"]] + [""]
+    lines += ["## Interquartile mean across seeds (rliable)", "",
+              "Success %: IQM over seeds [stratified-bootstrap 95% interval] (`lfjax.analysis.iqm_ci`, rliable); "
+              "global: the four geometries as tasks. The IQM drops the best and worst quarter of seeds, so one "
+              "lucky or unlucky seed moves it less than the mean (scipy's trim of 25%: with 3 seeds it trims nothing "
+              "and equals the mean; with 5 it is the mean of the middle three).", "",
+              "| variant | seeds | hard | generalization | global |", "|---|---|---|---|---|"]
+    for v, d in table["variants"].items():
+        a = d["aggregate"]
+        lines.append(f"| {_label(v)} | {a['hard']['seeds']} | "
+                     f"{_pct(a['hard']['success_rate_iqm'], a['hard']['success_rate_iqm_ci95'])} | "
+                     f"{_pct(a['generalization']['success_rate_iqm'], a['generalization']['success_rate_iqm_ci95'])} | "
+                     f"{_pct(a['global_success_iqm'], a['global_success_iqm_ci95'])} |")
+    lines.append("")
     pqn_rows = [v for v in PQN_ORDER if v in table["variants"]]
     if pqn_rows:
         lines += ["## Under PQN: the paper's ablations with the second learner", "",
@@ -291,6 +267,33 @@ def render_markdown(table: dict) -> str:
     return "\n".join(lines)
 
 
+def draw_performance_profile(table: dict, path: Path) -> None:
+    """Fraction of (seed, geometry) runs with greedy success > τ, per row, with rliable's bootstrap bands."""
+    import matplotlib.pyplot as plt
+
+    rows = {v: np.array([[m[g]["success_rate"] for g in GEOMETRIES] for m in d["per_seed"].values()])
+            for v, d in table["variants"].items() if len(d["per_seed"]) >= 2}
+    if not rows:
+        return
+    taus = np.linspace(0.0, 1.0, 51)
+    profiles, bands = performance_profiles(rows, taus)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
+    for ax, title, keep in ((axes[0], "the paper's protocol (DQN)", lambda v: v in ORDER),
+                            (axes[1], "ours (DQN variants, PQN rows)", lambda v: v not in ORDER)):
+        for v in [v for v in rows if keep(v)]:
+            line, = ax.plot(100 * taus, profiles[v], lw=1.4, label=f"{_label(v)} ({len(rows[v])})")
+            ax.fill_between(100 * taus, bands[v][0], bands[v][1], color=line.get_color(), alpha=0.12)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("greedy success τ (%)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6.5, loc="lower left")
+    axes[0].set_ylabel("fraction of (seed, geometry) runs with success > τ")
+    fig.suptitle("Performance profiles over the four evaluation geometries (rliable; bands: 95% bootstrap)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def draw_figures(table: dict, logs: dict) -> None:
     import matplotlib
 
@@ -326,6 +329,8 @@ def draw_figures(table: dict, logs: dict) -> None:
     fig.tight_layout()
     fig.savefig(figs / "fig3_success.png", dpi=110)
     plt.close(fig)
+
+    draw_performance_profile(table, figs / "performance_profile.png")
 
     groups = [(title, {v: lg for v, lg in logs.items() if (v in ORDER) == paper})
               for title, paper in (("the paper's protocol", True), ("ours", False))]

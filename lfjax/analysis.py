@@ -1,0 +1,81 @@
+"""Aggregating evaluation results across seeds, and the paper's reference numbers.
+
+Per row of Table 2 and per geometry: the mean over seeds with a 95% percentile bootstrap interval across
+seeds, and the interquartile mean (IQM) with rliable's stratified-bootstrap 95% interval (Agarwal et al. 2021),
+which one lucky or unlucky seed moves less than the mean. `performance_profiles` gives, per row, the fraction
+of (seed, geometry) runs whose success exceeds each threshold τ, with bootstrap bands.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+GEOMETRIES = ("easy", "medium", "hard", "generalization")
+RATE_KEYS = ("success_rate", "collision_rate", "timeout_rate", "collision_leader_rate", "collision_follower_rate",
+             "collision_robots_rate", "time_to_goal_mean", "final_distance_mean")
+PAPER_FILE = Path(__file__).parent / "data" / "paper_table2.json"
+
+
+def paper_reference() -> dict:
+    """The paper's own numbers (Table 2, Hard; §5.2) per row, as printed."""
+    return json.loads(PAPER_FILE.read_text())["rows"]
+
+
+def bootstrap_ci(values: list[float], n: int = 10_000, seed: int = 0) -> list[float] | None:
+    """95% percentile bootstrap interval of the mean across seeds (None without values)."""
+    v = np.asarray([x for x in values if x is not None], float)
+    if v.size == 0:
+        return None
+    if v.size == 1:
+        return [float(v[0]), float(v[0])]
+    rng = np.random.default_rng(seed)
+    means = rng.choice(v, size=(n, v.size), replace=True).mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def iqm_ci(scores: np.ndarray, reps: int = 5_000, seed: int = 0) -> tuple[float, list[float]]:
+    """IQM of `scores` [runs, tasks] and its stratified-bootstrap 95% interval (rliable; runs resampled within
+    each task). With fewer than 4 runs the IQM trims nothing useful, but the numbers stay defined."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    scores = np.asarray(scores, float).reshape(len(scores), -1)  # [runs, tasks]
+    point, interval = rly.get_interval_estimates(
+        {"row": scores}, lambda x: np.array([metrics.aggregate_iqm(x)]), method="percentile", reps=reps,
+        random_state=np.random.RandomState(seed))
+    return float(point["row"][0]), [float(interval["row"][0][0]), float(interval["row"][1][0])]
+
+
+def aggregate(per_seed: dict[str, dict]) -> dict:
+    """Per geometry: mean and bootstrap interval across seeds of every rate, and the IQM of success with its
+    stratified-bootstrap interval; over all four geometries: mean success and its IQM (geometries as tasks)."""
+    agg = {}
+    for g in GEOMETRIES:
+        rows = [m[g] for m in per_seed.values()]
+        out = {"seeds": len(rows), "episodes_per_seed": rows[0]["num_episodes"]}
+        for k in RATE_KEYS:
+            vals = [r[k] for r in rows if r[k] is not None]
+            out[k] = float(np.mean(vals)) if vals else None
+            out[k + "_ci95_seeds"] = bootstrap_ci(vals)
+        out["success_rate_iqm"], out["success_rate_iqm_ci95"] = iqm_ci(np.array([r["success_rate"] for r in rows]))
+        agg[g] = out
+    agg["global_success_rate"] = float(np.mean([agg[g]["success_rate"] for g in GEOMETRIES]))
+    grid = np.array([[m[g]["success_rate"] for g in GEOMETRIES] for m in per_seed.values()])  # [seeds, 4]
+    agg["global_success_iqm"], agg["global_success_iqm_ci95"] = iqm_ci(grid)
+    return agg
+
+
+def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2_000
+                         ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Per row ({name: [runs, tasks] success}), the fraction of runs with success > τ for each τ, and its
+    bootstrap 95% band (rliable's `create_performance_profile`)."""
+    from rliable import library as rly
+
+    np.random.seed(0)  # rliable's profile bootstrap draws from numpy's global generator
+    return rly.create_performance_profile({k: np.asarray(v, float) for k, v in per_row.items()}, taus, reps=reps)
+
+
+__all__ = ["GEOMETRIES", "aggregate", "bootstrap_ci", "iqm_ci", "paper_reference", "performance_profiles"]

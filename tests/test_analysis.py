@@ -1,0 +1,41 @@
+"""lfjax.analysis: IQM with rliable's interval, the bootstrap of the mean, aggregation, the paper's numbers."""
+
+import numpy as np
+
+from lfjax.analysis import GEOMETRIES, aggregate, bootstrap_ci, iqm_ci, paper_reference
+
+
+def test_iqm_trims_a_quarter_at_each_end():
+    iqm, (lo, hi) = iqm_ci(np.arange(8.0))  # trims 0, 1 and 6, 7 → mean of 2..5
+    assert iqm == 3.5 and lo <= iqm <= hi
+    assert iqm_ci(np.array([0.0, 1.0, 1.0, 1.0, 1.0]))[0] == 1.0  # one failed seed of five does not move it
+    assert iqm_ci(np.ones(5))[1] == [1.0, 1.0]
+    assert iqm_ci(np.array([0.2, 0.9, 0.4]), seed=3) == iqm_ci(np.array([0.2, 0.9, 0.4]), seed=3)  # seeded
+
+
+def test_bootstrap_ci_of_the_mean():
+    assert bootstrap_ci([]) is None and bootstrap_ci([0.7]) == [0.7, 0.7]
+    lo, hi = bootstrap_ci([0.0, 0.5, 1.0])
+    assert 0.0 <= lo < 0.5 < hi <= 1.0
+
+
+def _metrics(success: float) -> dict:
+    rates = dict.fromkeys(("collision_rate", "timeout_rate", "collision_leader_rate", "collision_follower_rate",
+                           "collision_robots_rate"), 1.0 - success)
+    return {"num_episodes": 10, "success_rate": success, "time_to_goal_mean": 17.0 if success else None,
+            "final_distance_mean": 0.3, **rates}
+
+
+def test_aggregate_means_iqm_and_global():
+    per_seed = {f"seed{i}": {g: _metrics(s) for g in GEOMETRIES} for i, s in enumerate([0.0, 1.0, 1.0, 1.0, 1.0])}
+    agg = aggregate(per_seed)
+    assert agg["hard"]["success_rate"] == 0.8 and agg["hard"]["success_rate_iqm"] == 1.0
+    assert agg["hard"]["seeds"] == 5 and agg["global_success_rate"] == 0.8 and agg["global_success_iqm"] == 1.0
+    lo, hi = agg["hard"]["success_rate_iqm_ci95"]
+    assert lo <= 1.0 <= hi
+
+
+def test_paper_reference_is_the_printed_table():
+    paper = paper_reference()
+    assert paper["full"]["success"] == 100.0 and paper["full"]["generalization"] == 74.0
+    assert paper["no_dueling"]["success"] == 71.2 and paper["no_stacking"]["success"] == 0.0
