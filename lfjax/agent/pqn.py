@@ -34,8 +34,6 @@ from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, make_training_env
 
-UPDATE_METRICS = ("loss", "q_mean", "q_abs_max", "td_abs", "grad_norm")
-
 
 @struct.dataclass
 class PQNTrainState:
