@@ -82,8 +82,7 @@ class Learner:
         return linear_schedule(r.beta_start, r.beta_end, self.config.episodes, episodes)
 
     def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        st = cur.stage(self.config.curriculum, episodes)
-        return GeometryDistribution(cur.stage_base(st), st.strength)
+        return cur.distribution(self.config.curriculum, episodes)
 
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> Carry:

@@ -131,8 +131,7 @@ class PQNLearner:
         return linear_schedule(p.eps_start, p.eps_end, p.eps_decay_fraction * self.budget_env_steps, env_steps)
 
     def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        st = cur.stage(self.config.curriculum, episodes)
-        return GeometryDistribution(cur.stage_base(st), st.strength)
+        return cur.distribution(self.config.curriculum, episodes)
 
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> PQNCarry:

@@ -88,3 +88,9 @@ def stage_base(st: CurriculumStage) -> geo.EnvParams:
 def sample_episode_params(key: jax.Array, st: CurriculumStage) -> geo.EnvParams:
     """A geometry for one new episode under the stage: its widths, randomised at its strength."""
     return geo.sample_geometry(key, stage_base(st), st.strength)
+
+
+def distribution(cfg: CurriculumConfig, episode: jax.Array) -> geo.GeometryDistribution:
+    """Where the next training episode's geometry comes from at global episode count `episode`."""
+    st = stage(cfg, episode)
+    return geo.GeometryDistribution(stage_base(st), st.strength)
