@@ -11,6 +11,7 @@ a fresh full-strength randomised geometry per episode from the key).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Callable
@@ -22,6 +23,7 @@ import numpy as np
 
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
+from lfjax.env.faults import FaultConfig, FaultParams, as_fault_params
 from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
 from lfjax.env.wrappers import FrameStack
 from lfjax.policy import Policy
@@ -105,7 +107,7 @@ def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_conf
         def body(c):
             k, k_act = jax.random.split(c["key"])
             a = act(policy_params, c["state"].obs, c["state"], params, k_act)
-            s = jax.vmap(env.step, in_axes=(None, 0, 0, 0))(k, c["state"], a, params)
+            s = jax.vmap(env.step)(jax.random.split(k, n), c["state"], a, params)  # a key per episode (faults)
             live = ~c["done"]
             ended = live & (s.terminated | s.truncated)
             return dict(
@@ -176,13 +178,21 @@ def evaluate(
     num_episodes: int = 500,
     key: jax.Array | None = None,
     env_config: EnvConfig | None = None,
+    faults: FaultParams | dict | None = None,
 ) -> dict[str, Any]:
-    """Greedy evaluation of `policy` on a fixed geometry or a named setting → metrics dict (world.md §12)."""
+    """Greedy evaluation of `policy` on a fixed geometry or a named setting → metrics dict (world.md §12).
+
+    `faults` (a `FaultParams` or a mapping of its levels, e.g. `{"lidar_noise": 0.05}`) runs every episode at
+    exactly those sensor/actuation fault levels (world.md §16); None evaluates the nominal world, also for a
+    policy trained with randomised faults."""
     if not (isinstance(num_episodes, int) and num_episodes >= 1):
         raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
     dist = episode_distribution(params)
     if env_config is None:
         env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
+    env_config = dataclasses.replace(env_config, faults=FaultConfig(enabled=faults is not None))
+    if faults is not None:  # the levels ride in the traced params: one compiled rollout for a whole grid
+        dist = dist.replace(base=dist.base.replace(faults=as_fault_params(faults)))
     key = jax.random.PRNGKey(EVAL_KEY) if key is None else key
     res = rollout_episodes(policy, dist, num_episodes, key, env_config)
     res = jax.device_get(res)

@@ -82,7 +82,7 @@ class Learner:
         return linear_schedule(r.beta_start, r.beta_end, self.config.episodes, episodes)
 
     def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        return cur.distribution(self.config.curriculum, episodes)
+        return cur.distribution(self.config.curriculum, episodes, self.config.env.faults.params())
 
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> Carry:

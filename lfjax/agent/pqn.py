@@ -131,7 +131,7 @@ class PQNLearner:
         return linear_schedule(p.eps_start, p.eps_end, p.eps_decay_fraction * self.budget_env_steps, env_steps)
 
     def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        return cur.distribution(self.config.curriculum, episodes)
+        return cur.distribution(self.config.curriculum, episodes, self.config.env.faults.params())
 
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> PQNCarry:

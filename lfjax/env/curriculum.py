@@ -15,6 +15,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from lfjax.env import geometry as geo
+from lfjax.env.faults import FaultParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,7 +91,12 @@ def sample_episode_params(key: jax.Array, st: CurriculumStage) -> geo.EnvParams:
     return geo.sample_geometry(key, stage_base(st), st.strength)
 
 
-def distribution(cfg: CurriculumConfig, episode: jax.Array) -> geo.GeometryDistribution:
-    """Where the next training episode's geometry comes from at global episode count `episode`."""
+def distribution(cfg: CurriculumConfig, episode: jax.Array, faults: FaultParams | None = None
+                 ) -> geo.GeometryDistribution:
+    """Where the next training episode's geometry comes from at global episode count `episode`; `faults` are
+    the training fault levels (world.md §16; ignored unless the env config enables the fault model)."""
     st = stage(cfg, episode)
-    return geo.GeometryDistribution(stage_base(st), st.strength)
+    base = stage_base(st)
+    if faults is not None:
+        base = base.replace(faults=faults)
+    return geo.GeometryDistribution(base, st.strength)

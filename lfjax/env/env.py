@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from lfjax.env import faults as flt
 from lfjax.env import follower as fol
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, action_table
@@ -57,6 +58,7 @@ class EnvConfig:
     obs_pos_scale: float = 8.0  # target errors and distance are divided by this (the world size)
     obs_dlf_scale: float = 2.0  # leader–follower distance is divided by this
     reward: RewardConfig = dataclasses.field(default_factory=RewardConfig)
+    faults: flt.FaultConfig = dataclasses.field(default_factory=flt.FaultConfig)  # world.md §16; off by default
 
     def __post_init__(self) -> None:
         self.validate()
@@ -99,6 +101,8 @@ class EnvConfig:
         if not isinstance(self.reward, RewardConfig):
             raise ValueError(f"EnvConfig.reward must be a RewardConfig, got {type(self.reward).__name__}")
         self.reward.validate()
+        if not isinstance(self.faults, flt.FaultConfig):
+            raise ValueError(f"EnvConfig.faults must be a FaultConfig, got {type(self.faults).__name__}")
 
 
 @struct.dataclass
@@ -115,6 +119,9 @@ class EnvState:
     door_passed: jax.Array  # [] bool
     d_geo: jax.Array  # [] distance to the goal through the remaining milestones
     step_count: jax.Array  # [] int32
+    faults: flt.FaultParams  # this episode's fault levels (all zero unless EnvConfig.faults is enabled)
+    commands: jax.Array  # [4, 2] the leader's last commands, newest first (the latency buffer)
+    drift: jax.Array  # [3] the odometry estimate's error (dx, dy, dθ)
     obs: jax.Array  # [obs_dim]
     reward: jax.Array  # []
     terminated: jax.Array  # [] bool (success or collision)
@@ -220,9 +227,13 @@ class LeaderFollowerEnv:
         cfg = self.config
         return lidar_scan(pose[:2], pose[2], segments, cfg.num_beams, cfg.fov, cfg.max_range)
 
+    def _observed_scan(self, key: jax.Array, leader: jax.Array, segments: jax.Array, f: flt.FaultParams) -> jax.Array:
+        """What the faulty LiDAR reports: a scan at heading θ + scan_offset, with noise and dropout → [N]."""
+        return flt.corrupt_scan(key, self._scan(leader.at[2].add(f.scan_offset), segments), f, self.config.max_range)
+
     def reset(self, key: jax.Array, params: geo.EnvParams) -> EnvState:
-        """Start an episode at the pose in `params` (the key is unused: jitter comes from the geometry sampler)."""
-        del key
+        """Start an episode at the pose in `params` (the start jitter comes from the geometry sampler; the key
+        only drives the fault model, when it is enabled)."""
         cfg = self.config
         params = geo.as_arrays(params)
         leader = jnp.stack([params.start_x, params.start_y, wrap_angle(params.start_theta)])
@@ -235,7 +246,13 @@ class LeaderFollowerEnv:
         false = jnp.zeros((), bool)
         target, d_geo = _target_and_dgeo(cfg, leader[:2], params, false, false)
         prev_action = jnp.zeros((2,), jnp.float32)
-        obs = _observe(cfg, leader, follower, target, ranges, prev_action, false, false, f_clear)
+        faults, obs_ranges = params.faults, ranges
+        if cfg.faults.enabled:
+            k_levels, k_scan = jax.random.split(jax.random.fold_in(key, 1))  # fold_in: the sampler uses `key`
+            if cfg.faults.randomise:
+                faults = flt.sample_levels(k_levels, faults)
+            obs_ranges = self._observed_scan(k_scan, leader, segments, faults)
+        obs = _observe(cfg, leader, follower, target, obs_ranges, prev_action, false, false, f_clear)
         info = {k: jnp.zeros((), jnp.float32) for k in REWARD_TERMS}
         info.update(
             outcome=jnp.zeros((), jnp.int32),
@@ -246,24 +263,30 @@ class LeaderFollowerEnv:
         return EnvState(
             leader=leader, follower=follower, delay_buffer=buffer, delay_head=head, follower_errors=errors,
             prev_action=prev_action, gap_passed=false, door_passed=false, d_geo=d_geo,
-            step_count=jnp.zeros((), jnp.int32), obs=obs, reward=jnp.zeros((), jnp.float32),
+            step_count=jnp.zeros((), jnp.int32), faults=faults, commands=flt.init_commands(),
+            drift=jnp.zeros((3,), jnp.float32), obs=obs, reward=jnp.zeros((), jnp.float32),
             terminated=false, truncated=false, info=info,
         )
 
     def step(self, key: jax.Array, state: EnvState, action: jax.Array, params: geo.EnvParams) -> EnvState:
-        """Advance one dt. `action` is an index into the action table (clipped into range)."""
-        del key
+        """Advance one dt. `action` is an index into the action table (clipped into range). The key only
+        drives the fault model, when it is enabled."""
         cfg = self.config
         params = geo.as_arrays(params)
         a = jnp.clip(jnp.asarray(action, jnp.int32), 0, self.num_actions - 1)
-        v, omega = self.actions[a, 0], self.actions[a, 1]
+        v, omega = self.actions[a, 0], self.actions[a, 1]  # the command; the wheels may execute another
+        commands, drift, v_exec, omega_exec = state.commands, state.drift, v, omega
+        if cfg.faults.enabled:
+            k_act, k_scan, k_drift = jax.random.split(jax.random.fold_in(key, 2), 3)
+            commands, v_exec, omega_exec = flt.actuate(k_act, state.commands, v, omega, state.faults)
+            drift = flt.drift_step(k_drift, state.drift, state.faults)
 
         # Follower: PD on the target behind the leader pose from tau_delay steps ago.
         buffer, head, delayed = fol.push_and_read(state.delay_buffer, state.delay_head, state.leader)
         errors = fol.target_errors(state.follower, delayed, cfg.d_des)
         v_f, omega_f = fol.pd_command(errors, state.follower_errors, cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp,
                                       cfg.k_wd, cfg.follower_v_max, cfg.follower_omega_max)
-        leader = unicycle_step(state.leader, v, omega, cfg.dt)
+        leader = unicycle_step(state.leader, v_exec, omega_exec, cfg.dt)
         follower = unicycle_step(state.follower, v_f, omega_f, cfg.dt)
 
         segments = geo.wall_segments(params)
@@ -308,12 +331,16 @@ class LeaderFollowerEnv:
             lidar_min, f_clear, success.astype(jnp.float32), collision.astype(jnp.float32),
         )
         prev_action = jnp.stack([v, omega])
-        obs = _observe(cfg, leader, follower, target, ranges, prev_action, gap_passed, door_passed, f_clear)
+        obs_pose, obs_ranges = leader, ranges  # what the policy sees: the truth unless faults are enabled
+        if cfg.faults.enabled:
+            obs_pose, obs_ranges = leader + drift, self._observed_scan(k_scan, leader, segments, state.faults)
+        obs = _observe(cfg, obs_pose, follower, target, obs_ranges, prev_action, gap_passed, door_passed, f_clear)
         info = {k: terms[k].astype(jnp.float32) for k in REWARD_TERMS}
         info.update(outcome=outcome, lidar_min=lidar_min, follower_clearance=f_clear, goal_distance=goal_distance)
         return EnvState(
             leader=leader, follower=follower, delay_buffer=buffer, delay_head=head, follower_errors=errors,
             prev_action=prev_action, gap_passed=gap_passed, door_passed=door_passed, d_geo=d_geo,
-            step_count=step_count, obs=obs, reward=total_reward(terms), terminated=terminated,
+            step_count=step_count, faults=state.faults, commands=commands, drift=drift, obs=obs,
+            reward=total_reward(terms), terminated=terminated,
             truncated=truncated, info=info,
         )

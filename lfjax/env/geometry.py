@@ -14,6 +14,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from lfjax.env.faults import FaultParams
+
 WORLD_SIZE = 8.0  # m, the square workspace
 GOAL_OFFSET = 0.6  # m, the goal lies this far outside the door: (8.6, door_y)
 NUM_SEGMENTS = 7
@@ -42,6 +44,7 @@ class EnvParams:
     start_x: jax.Array | float = 2.0
     start_y: jax.Array | float = 1.7
     start_theta: jax.Array | float = math.pi / 2
+    faults: FaultParams = struct.field(default_factory=FaultParams)  # sensor/actuation faults (world.md §16)
 
 
 def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, hi_open: bool = True) -> None:
@@ -58,7 +61,7 @@ def validate_params(params: EnvParams, max_range: float = 3.0) -> EnvParams:
     for leaf in jax.tree_util.tree_leaves(params):
         if isinstance(leaf, jax.core.Tracer):
             raise ValueError("validate_params needs concrete values, not traced ones")
-    arrays = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in params.__dict__.items()}
+    arrays = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in params.__dict__.items() if k != "faults"}
     n = max(a.shape[0] for a in arrays.values())
     for i in range(n):
         p = {k: float(a[i] if a.shape[0] > 1 else a[0]) for k, a in arrays.items()}
