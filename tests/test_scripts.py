@@ -39,6 +39,18 @@ def test_evaluate_script_on_a_run(tiny_results):
     assert bad.returncode == 2 and "--controller" in bad.stderr
 
 
+def test_robustness_script_writes_a_grid_and_a_figure(tiny_results, tmp_path):
+    out, fig = tmp_path / "rob.json", tmp_path / "rob.png"
+    r = _py("scripts/robustness.py", "--run", f"tiny={tiny_results / 'runs' / 'full'}", "--quick", "--episodes", "4",
+            "--out", str(out), "--figure", str(fig))
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads(out.read_text())["results"]["tiny"]
+    assert res["seeds"] == ["seed0", "seed1"] and res["latency"]["levels"] == [0.0, 2]
+    assert len(res["lidar_noise"]["hard"]) == 2 and len(res["lidar_noise"]["hard"][0]) == 2 and fig.stat().st_size > 0
+    bad = _py("scripts/robustness.py", "--run", "nolabel")
+    assert bad.returncode == 2 and "LABEL=DIR" in bad.stderr
+
+
 def test_make_figures_regenerates_tables_and_figures(tiny_results):
     r = _py("scripts/make_figures.py", "--episodes", "4", "--results", str(tiny_results))
     assert r.returncode == 0, r.stderr[-2000:]

@@ -1,0 +1,143 @@
+#!/usr/bin/env python
+"""Robustness to real-sensor faults: greedy success of committed policies with each fault alone, over a grid
+of levels (world.md §16), on Hard and fresh geometries → JSON and a figure "success vs fault level".
+
+    python scripts/robustness.py --run pqn=results/runs/pqn --run robust_lr_val=results/runs/robust_lr_val \
+        --run pqn_faults=results/runs/pqn_faults --episodes 200 \
+        --out results/robustness/robustness.json --figure results/figures/robustness.png
+
+Every point is one `lfjax.evaluate(policy, geometry, episodes, key, faults={level: x})` per seed, with the
+fixed evaluation key (the same episodes and start poses for every level, policy and seed); the level-0 point
+is the nominal world. All levels of a policy architecture share one compiled rollout (the levels are traced).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+# Each fault alone: name → (the levels it sets at x, the grid of x, the unit). Beam dropout has two modes.
+GRID = {
+    "lidar_noise": (lambda x: {"lidar_noise": x}, (0.01, 0.03, 0.05, 0.1, 0.2), "σ, m"),
+    "dropout_max_range": (lambda x: {"beam_dropout": x}, (0.05, 0.1, 0.2, 0.4), "probability"),
+    "dropout_zero": (lambda x: {"beam_dropout": x, "dropout_zero": 1.0}, (0.05, 0.1, 0.2, 0.4), "probability"),
+    "scan_offset": (lambda x: {"scan_offset": x}, (0.02, 0.05, 0.1, 0.2), "rad"),
+    "v_noise": (lambda x: {"v_noise": x}, (0.02, 0.05, 0.1, 0.2), "σ, m/s"),
+    "omega_noise": (lambda x: {"omega_noise": x}, (0.05, 0.1, 0.2, 0.4), "σ, rad/s"),
+    "slip": (lambda x: {"slip": x}, (0.1, 0.2, 0.3, 0.5), "fraction of v lost"),
+    "latency": (lambda x: {"latency": int(x)}, (1, 2, 3), "steps"),
+    "odom_drift": (lambda x: {"odom_drift": x}, (0.001, 0.002, 0.005, 0.01), "σ per step, m and rad"),
+}
+QUICK = {"lidar_noise": (GRID["lidar_noise"][0], (0.1,), "σ, m"), "latency": (GRID["latency"][0], (2,), "steps")}
+GEOMETRIES = ("hard", "generalization")
+
+
+def _runs(items: list[str]) -> dict[str, Path]:
+    runs = {}
+    for item in items:
+        label, sep, path = item.partition("=")
+        run = Path(path)
+        if not sep or not label or not sorted(run.glob("seed*/policy.msgpack")):
+            raise ValueError(f"--run must be LABEL=DIR with seed*/policy.msgpack under DIR, got {item!r}")
+        runs[label] = run
+    return runs
+
+
+def measure(runs: dict[str, Path], grid: dict, episodes: int, key: int) -> dict:
+    """{label: {fault: {"levels": [...], geometry: [[success per seed] per level]}}}, level 0 first."""
+    import jax
+
+    import lfjax
+
+    out: dict = {}
+    for label, run in runs.items():
+        seeds = sorted(run.glob("seed*/policy.msgpack"))
+        policies = [lfjax.load_policy(p.parent) for p in seeds]
+        nominal = {g: [lfjax.evaluate(pol, g, episodes, jax.random.PRNGKey(key), faults={})["success_rate"]
+                       for pol in policies] for g in GEOMETRIES}
+        res: dict = {"seeds": [p.parent.name for p in seeds]}
+        for fault, (levels_at, xs, unit) in grid.items():
+            rows = {g: [nominal[g]] for g in GEOMETRIES}
+            for x in xs:
+                for g in GEOMETRIES:
+                    rows[g].append([lfjax.evaluate(pol, g, episodes, jax.random.PRNGKey(key),
+                                                   faults=levels_at(x))["success_rate"] for pol in policies])
+            res[fault] = {"levels": [0.0, *xs], "unit": unit, **rows}
+            print(f"{label:>14} {fault:>18}: hard " + " ".join(f"{sum(r) / len(r):.2f}" for r in rows["hard"])
+                  + " | fresh " + " ".join(f"{sum(r) / len(r):.2f}" for r in rows["generalization"]), flush=True)
+        out[label] = res
+    return out
+
+
+def figure(results: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    faults = [f for f in next(iter(results.values())) if f != "seeds"]
+    cols = 3
+    rows = -(-len(faults) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False)
+    for ax, fault in zip(axes.flat, faults):
+        for i, (label, res) in enumerate(results.items()):
+            levels = res[fault]["levels"]
+            for g, style in (("hard", "-"), ("generalization", "--")):
+                s = np.asarray(res[fault][g]) * 100  # [levels, seeds]
+                ax.plot(levels, s.mean(1), style, color=f"C{i}", marker="o", ms=3,
+                        label=f"{label} ({'Hard' if g == 'hard' else 'fresh'})")
+                ax.fill_between(levels, s.min(1), s.max(1), color=f"C{i}", alpha=0.08)
+        ax.set_title(fault, fontsize=10)
+        ax.set_xlabel(res[fault]["unit"], fontsize=8)
+        ax.set_ylim(-3, 103)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(faults):]:
+        ax.axis("off")
+    axes[0, 0].set_ylabel("greedy success, % (mean, min–max band)", fontsize=8)
+    axes[0, 0].legend(fontsize=6, loc="lower left")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", action="append", required=True, help="LABEL=DIR (repeatable)")
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--quick", action="store_true", help="a two-point grid (tests)")
+    ap.add_argument("--out", default="results/robustness/robustness.json")
+    ap.add_argument("--figure", default=None)
+    args = ap.parse_args(argv)
+    try:
+        runs = _runs(args.run)
+        if args.episodes < 1:
+            raise ValueError(f"--episodes must be an int in [1, inf), got {args.episodes}")
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    from lfjax.evaluate import EVAL_KEY
+    from lfjax.provenance import git_commit
+
+    key = EVAL_KEY if args.key is None else args.key
+    t0 = time.time()
+    results = measure(runs, QUICK if args.quick else GRID, args.episodes, key)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    record = {"command": "python scripts/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+              "git_commit": git_commit(), "episodes": args.episodes, "key": key,
+              "runs": {k: str(v) for k, v in runs.items()}, "wall_s": round(time.time() - t0, 1),
+              "results": results}
+    out.write_text(json.dumps(record, indent=1))
+    if args.figure:
+        figure(results, Path(args.figure))
+    print(f"wrote {out}" + (f" and {args.figure}" if args.figure else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
