@@ -152,6 +152,37 @@ def rollout_episodes(
     return run(policy_params, dist, geo_key, act_key)
 
 
+@functools.lru_cache(maxsize=16)
+def _compiled_batch(policy_key: Any, act: Callable, frame_stack: int, env_config: EnvConfig, num_episodes: int
+                    ) -> Callable:
+    """`_compiled_rollout` vmapped over the policy parameters (the same episodes for every policy)."""
+    run = _compiled_rollout(policy_key, act, frame_stack, env_config, num_episodes)
+    return jax.jit(jax.vmap(run, in_axes=(0, None, None, None)))
+
+
+def _setting(policy: Any, params: geo.EnvParams | str, num_episodes: int, key: jax.Array | None,
+             env_config: EnvConfig | None, faults: FaultParams | dict | None
+             ) -> tuple[geo.GeometryDistribution, EnvConfig, jax.Array]:
+    """Validated (distribution, env config, key) of an evaluation (see `evaluate`)."""
+    if not (isinstance(num_episodes, int) and num_episodes >= 1):
+        raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
+    dist = episode_distribution(params)
+    if env_config is None:
+        env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
+    env_config = dataclasses.replace(env_config, faults=FaultConfig(enabled=faults is not None))
+    if faults is not None:  # the levels ride in the traced params: one compiled rollout for a whole grid
+        dist = dist.replace(base=dist.base.replace(faults=as_fault_params(faults)))
+    key = jax.random.PRNGKey(EVAL_KEY) if key is None else key
+    return dist, env_config, key
+
+
+def _metrics(res: dict, params: geo.EnvParams | str, dt: float) -> dict[str, Any]:
+    out = summarize(np.asarray(res["outcome"]), np.asarray(res["steps"]), np.asarray(res["final_distance"]), dt)
+    out["return_mean"] = float(np.mean(res["ret"]))
+    out["geometry"] = params if isinstance(params, str) else "fixed"
+    return out
+
+
 def summarize(outcome: np.ndarray, steps: np.ndarray, final_distance: np.ndarray, dt: float) -> dict[str, Any]:
     """Rates (with Wilson intervals), time to goal over successes and final distance."""
     n = int(outcome.shape[0])
@@ -185,19 +216,33 @@ def evaluate(
     `faults` (a `FaultParams` or a mapping of its levels, e.g. `{"lidar_noise": 0.05}`) runs every episode at
     exactly those sensor/actuation fault levels (world.md §16); None evaluates the nominal world, also for a
     policy trained with randomised faults."""
-    if not (isinstance(num_episodes, int) and num_episodes >= 1):
-        raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
-    dist = episode_distribution(params)
-    if env_config is None:
-        env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
-    env_config = dataclasses.replace(env_config, faults=FaultConfig(enabled=faults is not None))
-    if faults is not None:  # the levels ride in the traced params: one compiled rollout for a whole grid
-        dist = dist.replace(base=dist.base.replace(faults=as_fault_params(faults)))
-    key = jax.random.PRNGKey(EVAL_KEY) if key is None else key
-    res = rollout_episodes(policy, dist, num_episodes, key, env_config)
-    res = jax.device_get(res)
-    out = summarize(np.asarray(res["outcome"]), np.asarray(res["steps"]), np.asarray(res["final_distance"]),
-                    env_config.dt)
-    out["return_mean"] = float(np.mean(res["ret"]))
-    out["geometry"] = params if isinstance(params, str) else "fixed"
-    return out
+    dist, env_config, key = _setting(policy, params, num_episodes, key, env_config, faults)
+    res = jax.device_get(rollout_episodes(policy, dist, num_episodes, key, env_config))
+    return _metrics(res, params, env_config.dt)
+
+
+def evaluate_many(
+    policies: list[Policy],
+    params: geo.EnvParams | str = "hard",
+    num_episodes: int = 500,
+    key: jax.Array | None = None,
+    env_config: EnvConfig | None = None,
+    faults: FaultParams | dict | None = None,
+) -> list[dict[str, Any]]:
+    """`evaluate` for several learned policies of one architecture (seeds, snapshots) on the same episodes, in
+    one compiled program vmapped over their parameters → one metrics dict per policy."""
+    if not policies or not all(isinstance(p, Policy) for p in policies):
+        raise ValueError("evaluate_many needs a non-empty list of Policy objects")
+    ref = policies[0]
+    nominal = lambda p: dataclasses.replace(p.env_config, faults=FaultConfig())  # noqa: E731
+    if any(p.network != ref.network or p.frame_stack != ref.frame_stack or nominal(p) != nominal(ref)
+           for p in policies):
+        raise ValueError("evaluate_many needs policies of one architecture (network, frame_stack, env config)")
+    dist, env_config, key = _setting(ref, params, num_episodes, key, env_config, faults)
+    policy_key, act, _ = _policy_program(ref)
+    run = _compiled_batch(policy_key, _Uncompared(act), ref.frame_stack, env_config, num_episodes)
+    stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *[p.params for p in policies])
+    geo_key, act_key = jax.random.split(key)
+    res = jax.device_get(run(stacked, dist, geo_key, act_key))
+    return [_metrics({k: np.ascontiguousarray(v[i]) for k, v in res.items() if k != "params"}, params, env_config.dt)
+            for i in range(len(policies))]

@@ -6,8 +6,8 @@ of levels (world.md §16), on Hard and fresh geometries → JSON and a figure "s
         --run pqn_faults=results/runs/pqn_faults --episodes 200 \
         --out results/robustness/robustness.json --figure results/figures/robustness.png
 
-Every point is one `lfjax.evaluate(policy, geometry, episodes, key, faults={level: x})` per seed, with the
-fixed evaluation key (the same episodes and start poses for every level, policy and seed); the level-0 point
+Every point is `lfjax.evaluate(policy, geometry, episodes, key, faults={level: x})` for each seed (all seeds
+of a run in one vmapped program, `lfjax.evaluate.evaluate_many`), with the fixed evaluation key (the same episodes and start poses for every level, policy and seed); the level-0 point
 is the nominal world. All levels of a policy architecture share one compiled rollout (the levels are traced).
 """
 
@@ -51,20 +51,23 @@ def measure(runs: dict[str, Path], grid: dict, episodes: int, key: int) -> dict:
     import jax
 
     import lfjax
+    from lfjax.evaluate import evaluate_many
+
+    def success(policies: list, geometry: str, faults: dict) -> list[float]:  # one program for all seeds
+        return [m["success_rate"] for m in evaluate_many(policies, geometry, episodes, jax.random.PRNGKey(key),
+                                                         faults=faults)]
 
     out: dict = {}
     for label, run in runs.items():
         seeds = sorted(run.glob("seed*/policy.msgpack"))
         policies = [lfjax.load_policy(p.parent) for p in seeds]
-        nominal = {g: [lfjax.evaluate(pol, g, episodes, jax.random.PRNGKey(key), faults={})["success_rate"]
-                       for pol in policies] for g in GEOMETRIES}
+        nominal = {g: success(policies, g, {}) for g in GEOMETRIES}
         res: dict = {"seeds": [p.parent.name for p in seeds]}
         for fault, (levels_at, xs, unit) in grid.items():
             rows = {g: [nominal[g]] for g in GEOMETRIES}
             for x in xs:
                 for g in GEOMETRIES:
-                    rows[g].append([lfjax.evaluate(pol, g, episodes, jax.random.PRNGKey(key),
-                                                   faults=levels_at(x))["success_rate"] for pol in policies])
+                    rows[g].append(success(policies, g, levels_at(x)))
             res[fault] = {"levels": [0.0, *xs], "unit": unit, **rows}
             print(f"{label:>14} {fault:>18}: hard " + " ".join(f"{sum(r) / len(r):.2f}" for r in rows["hard"])
                   + " | fresh " + " ".join(f"{sum(r) / len(r):.2f}" for r in rows["generalization"]), flush=True)

@@ -51,3 +51,22 @@ def test_validation_key_is_not_the_evaluation_key():
 
     assert VALIDATION_KEY != EVAL_KEY
     assert len({CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY, 1}) == 4  # 1: the earlier second test draw
+
+
+def test_evaluate_many_equals_one_evaluation_per_policy():
+    """Several seeds in one vmapped program give each seed's own `evaluate` result (with faults, too)."""
+    from lfjax.evaluate import evaluate_many
+
+    pols = [lfjax.load_policy(f"results/runs/pqn/seed{k}") for k in (0, 4)]
+    pols.append(Policy(params=jax.tree_util.tree_map(lambda x: x * 0 + 0.01, pols[0].params), network=pols[0].network,
+                       frame_stack=3, env_config=pols[0].env_config))  # a constant policy
+    for faults in (None, {"latency": 2}):
+        many = evaluate_many(pols, "easy", 24, key=jax.random.PRNGKey(5), faults=faults)
+        one = [lfjax.evaluate(p, "easy", 24, key=jax.random.PRNGKey(5), faults=faults) for p in pols]
+        for m, o in zip(many, one):  # outcomes and steps exactly; distances to float32 noise (other fusion)
+            approx = {"final_distance_mean", "final_distance_std", "return_mean"}
+            assert {k: v for k, v in m.items() if k not in approx} == {k: v for k, v in o.items() if k not in approx}
+            assert all(abs(m[k] - o[k]) < 1e-5 for k in approx)
+    assert many[0] != many[1]  # seed 4 fails Easy; seed 0 does not
+    with np.testing.assert_raises_regex(ValueError, "one architecture"):
+        evaluate_many([pols[0], _policy(0)], "hard", 4)
