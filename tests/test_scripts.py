@@ -118,6 +118,18 @@ def test_snapshots_and_validation_selection(tmp_path):
         assert sel["validation"][name]["hard"] == pytest.approx(m["success_rate"])
         assert sel["validation"][name]["hard_return"] == pytest.approx(m["return_mean"], rel=1e-5)
 
+    # scoring the last snapshots (issue 20 item 3): only those in the last N episodes, the test key
+    eps = [int(p.stem[2:]) for p in snaps]
+    last = eps[-1] - eps[-2]  # the window holds the last two snapshots
+    r = _py("scripts/score_snapshots.py", "--run", str(run), "--last-episodes", str(last), "--episodes", "4")
+    assert r.returncode == 0, r.stderr[-2000:]
+    scored = json.loads((run / "snapshots_eval.json").read_text())
+    assert [s["episodes"] for s in scored["seeds"]["seed0"]["snapshots"]] == eps[-2:]
+    m = lfjax.evaluate(lfjax.load_policy(snaps[-1]), "hard", num_episodes=4)
+    assert scored["seeds"]["seed0"]["snapshots"][-1]["hard"] == m["success_rate"]
+    h = [s["hard"] for s in scored["seeds"]["seed0"]["snapshots"]]
+    assert scored["row"]["hard_mean"] == pytest.approx(sum(h) / 2)
+
 
 def test_train_queue_trains_lands_and_skips(tmp_path):
     """scripts/train_queue.sh: trains a variant, lands it with its evaluation, skips it once landed, and starts

@@ -1,0 +1,103 @@
+#!/usr/bin/env python
+"""Score a run's policy snapshots over its last episodes, so that one lucky or unlucky final checkpoint cannot
+decide a row (issue 20 item 3): `<run>/snapshots_eval.json`.
+
+    python scripts/score_snapshots.py --run results/runs/full_lr_quarter --snapshots /work/runs/full_lr_quarter \
+        --last-episodes 5000 --episodes 200
+
+For every seed, the snapshots `seed<k>/snapshots/ep<E>.msgpack` with E ≥ (the seed's final episode count −
+`--last-episodes`) are rolled out greedily on Hard and fresh geometries with the evaluation key (the same
+episodes for every snapshot, all of a seed's snapshots in one vmapped program). The row reports, per seed, the
+mean over those snapshots, and across seeds the mean of the seed means. These are reporting numbers: nothing is
+chosen with them (selection uses the validation key, `scripts/select_policy.py`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+GEOMETRIES = ("hard", "generalization")
+
+
+def final_episodes(seed_dir: Path) -> int:
+    """The seed's final episode count, from the last line of its training log."""
+    lines = (seed_dir / "log.jsonl").read_text().strip().splitlines()
+    return int(json.loads(lines[-1])["episodes"])
+
+
+def snapshot_files(snap_dir: Path, last_from: int) -> list[tuple[int, Path]]:
+    """(episode, file) of the snapshots at or after episode `last_from`, in order."""
+    found = []
+    for f in sorted(snap_dir.glob("ep*.msgpack")):
+        m = re.fullmatch(r"ep(\d+)\.msgpack", f.name)
+        if m and int(m.group(1)) >= last_from:
+            found.append((int(m.group(1)), f))
+    return found
+
+
+def score_run(run: Path, snapshots: Path, last_episodes: int, episodes: int, key: int) -> dict:
+    import jax
+
+    import lfjax
+    from lfjax.evaluate import evaluate_many
+
+    seeds = sorted(p for p in run.glob("seed*") if (p / "log.jsonl").is_file())
+    if not seeds:
+        raise ValueError(f"--run {str(run)!r} holds no seed<k>/log.jsonl")
+    out: dict = {}
+    for seed_dir in seeds:
+        final = final_episodes(seed_dir)
+        files = snapshot_files(snapshots / seed_dir.name / "snapshots", final - last_episodes)
+        if not files:
+            raise ValueError(f"{snapshots / seed_dir.name / 'snapshots'}: no snapshot at or after episode "
+                             f"{final - last_episodes} (train with snapshot_every > 0)")
+        policies = [lfjax.load_policy(f) for _, f in files]
+        scores = {g: [m["success_rate"] for m in evaluate_many(policies, g, episodes, jax.random.PRNGKey(key))]
+                  for g in GEOMETRIES}
+        out[seed_dir.name] = {
+            "final_episodes": final,
+            "snapshots": [{"episodes": e, **{g: scores[g][i] for g in GEOMETRIES}} for i, (e, _) in enumerate(files)],
+            **{f"{g}_mean": sum(scores[g]) / len(files) for g in GEOMETRIES},
+        }
+        print(f"{seed_dir.name}: {len(files)} snapshots from episode {files[0][0]}: "
+              + ", ".join(f"{g} {100 * out[seed_dir.name][f'{g}_mean']:.1f}%" for g in GEOMETRIES), flush=True)
+    row = {f"{g}_mean": sum(s[f"{g}_mean"] for s in out.values()) / len(out) for g in GEOMETRIES}
+    return {"seeds": out, "row": row}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", required=True, help="the variant directory (seed<k>/log.jsonl; the JSON goes here)")
+    ap.add_argument("--snapshots", default=None, help="where seed<k>/snapshots/ are (default: --run)")
+    ap.add_argument("--last-episodes", type=int, default=5000)
+    ap.add_argument("--episodes", type=int, default=200, help="episodes per geometry and snapshot")
+    ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
+    args = ap.parse_args(argv)
+    run = Path(args.run)
+    try:
+        if args.episodes < 1 or args.last_episodes < 1:
+            raise ValueError("--episodes and --last-episodes must be ints in [1, inf)")
+        from lfjax.evaluate import EVAL_KEY
+        from lfjax.provenance import git_commit
+
+        key = EVAL_KEY if args.key is None else args.key
+        t0 = time.time()
+        res = score_run(run, Path(args.snapshots) if args.snapshots else run, args.last_episodes, args.episodes, key)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    record = {"command": "python scripts/score_snapshots.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+              "git_commit": git_commit(), "last_episodes": args.last_episodes, "episodes": args.episodes,
+              "key": key, "wall_s": round(time.time() - t0, 1), **res}
+    (run / "snapshots_eval.json").write_text(json.dumps(record, indent=1) + "\n")
+    print(f"row: " + ", ".join(f"{g} {100 * v:.1f}%" for g, v in res["row"].items()) + f"; wrote {run / 'snapshots_eval.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
