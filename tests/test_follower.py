@@ -138,3 +138,25 @@ def test_follower_starts_on_its_target():
     s = jax.jit(env.reset)(jax.random.PRNGKey(0), eval_params("hard"))
     np.testing.assert_allclose(np.asarray(s.follower), [2.0, 0.8, math.pi / 2], atol=1e-6)
     np.testing.assert_allclose(np.asarray(s.follower_errors)[:2], [0.0, 0.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_follower_on_its_target_does_not_turn_eagerly_or_under_jit(jit):
+    """world.md §6: at reset the follower stands on its target, where atan2 is undefined; with the dead-band it
+    holds its heading for the τ + 1 steps before the leader's motion reaches it, eagerly and compiled."""
+    from lfjax.env import EnvConfig, LeaderFollowerEnv, eval_params
+
+    env, params = LeaderFollowerEnv(EnvConfig()), eval_params("hard").replace(start_theta=0.7)
+    with jax.disable_jit(not jit):
+        s = env.reset(jax.random.PRNGKey(0), params)
+        theta0 = float(s.follower[2])
+        for _ in range(5):  # τ + 1 = 5 steps on the initial pose
+            s = env.step(jax.random.PRNGKey(0), s, jnp.asarray(39), params)
+            assert float(s.follower[2]) == theta0 and float(s.follower_errors[2]) == 0.0
+    # just outside the dead-band the law is eq. 4 again
+    e = fol.target_errors(jnp.asarray([0.1 - 2e-4, 0.0, 0.0]), jnp.asarray([1.0, 0.0, 0.0]), 0.9)
+    assert float(e[2]) == pytest.approx(0.0) and float(e[0]) > 0
+    e = fol.target_errors(jnp.asarray([0.1, -2e-4, 0.0]), jnp.asarray([1.0, 0.0, 0.0]), 0.9)
+    assert float(e[2]) == pytest.approx(math.pi / 2, abs=1e-3)
+    e = fol.target_errors(jnp.asarray([0.1, -5e-5, 0.0]), jnp.asarray([1.0, 0.0, 0.0]), 0.9)
+    assert float(e[2]) == 0.0

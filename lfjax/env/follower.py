@@ -24,15 +24,22 @@ def push_and_read(buffer: jax.Array, head: jax.Array, leader_pose: jax.Array) ->
     return buffer, (head + 1) % length, delayed
 
 
+# Below this distance to its target the follower's angle error is 0 (world.md §6): atan2(e_y, e_x) is undefined
+# at zero error, and float32 residues of ~1e-8 m would otherwise turn the follower by up to 0.4 rad in 4 steps.
+HEADING_DEADBAND = 1e-4  # m
+
+
 def target_errors(follower_pose: jax.Array, delayed_leader: jax.Array, d_des: float) -> jax.Array:
-    """(e_x, e_y, e_θ) of the virtual target `d_des` behind the delayed leader, in the follower frame → [3]."""
+    """(e_x, e_y, e_θ) of the virtual target `d_des` behind the delayed leader, in the follower frame → [3];
+    e_θ = atan2(e_y, e_x), and 0 within `HEADING_DEADBAND` of the target."""
     tx = delayed_leader[0] - d_des * jnp.cos(delayed_leader[2])
     ty = delayed_leader[1] - d_des * jnp.sin(delayed_leader[2])
     c, s = jnp.cos(follower_pose[2]), jnp.sin(follower_pose[2])
     rx, ry = tx - follower_pose[0], ty - follower_pose[1]
     e_x = c * rx + s * ry
     e_y = -s * rx + c * ry
-    return jnp.stack([e_x, e_y, jnp.arctan2(e_y, e_x)])
+    near = e_x * e_x + e_y * e_y < HEADING_DEADBAND * HEADING_DEADBAND
+    return jnp.stack([e_x, e_y, jnp.where(near, 0.0, jnp.arctan2(e_y, e_x))])
 
 
 def pd_command(
