@@ -1,9 +1,10 @@
 # Attempt 2 at the fault-robust leader (issue 19 item 5). Attempt 1 (configs/pqn_faults.yaml, every fault at
-# once up to mid-grid levels) did not learn: training success peaked at 9% and fell to 0–5%, the episodes ending
-# in time-outs — with latency up to 2 steps and turn-rate noise up to 0.2 rad/s the leader's path jitters by more
-# than the Hard door's ≈ 0.1 m LiDAR margin, so passing became a lottery and the policy learned to stall. This
-# one keeps the sensor faults (where the nominal policy is weakest: zeros from dropped beams, a scan offset) and
-# slip, allows at most 1 step of latency, and drops the actuation noise; odometry drift stays small.
+# once up to mid-grid levels) learned on 2 seeds of 5 (training success 97% and 62%); the other 3 peaked at
+# 16–36% and ended stalling (almost every episode a time-out). The cause is not isolated: alone, each of its
+# ceilings costs the nominal PQN policies at most a few points (results/robustness/nominal.json), so it is the
+# combination, or learning under it. This one keeps the sensor faults (where the nominal policies are weakest:
+# dropped beams, a scan offset) and slip, allows at most 1 step of latency, drops the actuation noise and
+# shrinks the odometry drift.
 inherit: pqn.yaml
 name: pqn_faults_mild
 env:

@@ -108,6 +108,25 @@ def figure(results: dict, path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def table(results: dict) -> str:
+    """Markdown: one row per fault and level, per run the mean Hard / fresh success over seeds (%)."""
+    labels = list(results)
+    head = "| fault | level | " + " | ".join(f"{k} Hard / fresh %" for k in labels) + " |"
+    lines = [head, "|" + "---|" * (2 + len(labels))]
+    faults = [f for f in results[labels[0]] if f != "seeds"]
+    mean = lambda r: 100 * sum(r) / len(r)  # noqa: E731
+    for i, fault in enumerate(faults):
+        for j, x in enumerate(results[labels[0]][fault]["levels"]):
+            if j == 0 and i > 0:
+                continue  # the nominal row once, at the top
+            cells = [f"{mean(results[k][fault]['hard'][j]):.1f} / {mean(results[k][fault]['generalization'][j]):.1f}"
+                     for k in labels]
+            unit = results[labels[0]][fault]["unit"]
+            lines.append(f"| {'none' if j == 0 else fault} | {'–' if j == 0 else f'{x:g} ({unit})'} | "
+                         + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", action="append", default=[], help="LABEL=DIR (repeatable)")
@@ -118,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="a two-point grid (tests)")
     ap.add_argument("--out", default="results/robustness/robustness.json")
     ap.add_argument("--figure", default=None)
+    ap.add_argument("--table", default=None, help="also write a Markdown table (mean over seeds per run)")
     args = ap.parse_args(argv)
     try:
         runs = _runs(args.run)
@@ -148,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(record, indent=1))
     if args.figure:
         figure(results, Path(args.figure))
+    if args.table:
+        Path(args.table).write_text(table(results))
     print(f"wrote {out}" + (f" and {args.figure}" if args.figure else ""))
     return 0
 
