@@ -131,10 +131,12 @@ def test_vmap_shapes():
     s = jax.jit(jax.vmap(ENV.step))(jax.random.split(KEY, b), s, jnp.arange(b), params)
     chex.assert_shape(s.obs, (b, 36))
     chex.assert_shape([s.reward, s.terminated, s.truncated, s.step_count, s.d_geo], (b,))
-    chex.assert_shape([s.leader, s.follower, s.follower_errors], (b, 3))
-    chex.assert_shape(s.delay_buffer, (b, 5, 3))
+    chex.assert_shape(s.leader, (b, 3))
+    chex.assert_shape([s.follower, s.follower_errors], (b, 1, 3))  # [N, 3] per env, N = 1
+    chex.assert_shape(s.delay_buffer, (b, 1, 5, 3))
+    per_follower = {"follower_clearances", "spacing_error", "follower_collided"}
     for k, v in s.info.items():
-        chex.assert_shape(v, (b,)), k
+        chex.assert_shape(v, (b, 1) if k in per_follower else (b,)), k
 
 
 # ---------------------------------------------------------------- actions
@@ -294,7 +296,7 @@ def test_no_tunnelling(mode, dt, x0, gap_to_wall, phi, acts):
     s0, traj = _run(cfg, params, acts, with_reset=True)
     segs = np.asarray(geometry.wall_segments(HARD), np.float64)
     leader = np.concatenate([np.asarray(s0.leader)[None, :2], np.asarray(traj.leader)[:, :2]]).astype(np.float64)
-    follower = np.concatenate([np.asarray(s0.follower)[None, :2], np.asarray(traj.follower)[:, :2]]).astype(np.float64)
+    follower = np.concatenate([np.asarray(s0.follower)[None, 0, :2], np.asarray(traj.follower)[:, 0, :2]]).astype(np.float64)
     crossed = [t for t in (_crossings(leader, segs), _crossings(follower, segs)) if t is not None]
     outcome = np.asarray(traj.info["outcome"])
     term = np.asarray(traj.terminated)

@@ -106,8 +106,8 @@ def test_follower_tracks_the_leader_pose_from_tau_steps_ago(tau):
     env, (s0, traj) = _rollout(tau)
     cfg = env.config
     leaders = np.concatenate([np.asarray(s0.leader)[None], np.asarray(traj.leader)])  # poses at t = 0..T
-    followers = np.concatenate([np.asarray(s0.follower)[None], np.asarray(traj.follower)])
-    errors = np.concatenate([np.asarray(s0.follower_errors)[None], np.asarray(traj.follower_errors)])
+    followers = np.concatenate([np.asarray(s0.follower)[None, 0], np.asarray(traj.follower)[:, 0]])  # N = 1
+    errors = np.concatenate([np.asarray(s0.follower_errors)[None, 0], np.asarray(traj.follower_errors)[:, 0]])
     for k in range(1, len(ACTIONS) + 1):
         # Step k moves the leader from its pose at time k−1; the follower's target is the leader pose from
         # tau steps before that (the initial pose while the history is shorter).
@@ -119,7 +119,7 @@ def test_follower_tracks_the_leader_pose_from_tau_steps_ago(tau):
         expected = np.asarray(_move(jnp.asarray(followers[k - 1]), v, w, cfg.dt))
         np.testing.assert_allclose(followers[k], expected, atol=1e-5)
         # The ring buffer holds exactly the last tau + 1 leader poses (times k−1−tau .. k−1).
-        buf = np.asarray(traj.delay_buffer[k - 1])
+        buf = np.asarray(traj.delay_buffer[k - 1, 0])
         hist = leaders[max(k - 1 - tau, 0):k]
         for pose in hist:
             assert np.any(np.all(np.abs(buf - pose) < 1e-6, axis=-1))
@@ -136,5 +136,5 @@ def test_delay_changes_the_follower_path():
 def test_follower_starts_on_its_target():
     env = LeaderFollowerEnv()
     s = jax.jit(env.reset)(jax.random.PRNGKey(0), eval_params("hard"))
-    np.testing.assert_allclose(np.asarray(s.follower), [2.0, 0.8, math.pi / 2], atol=1e-6)
-    np.testing.assert_allclose(np.asarray(s.follower_errors)[:2], [0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(np.asarray(s.follower), [[2.0, 0.8, math.pi / 2]], atol=1e-6)  # [N, 3]
+    np.testing.assert_allclose(np.asarray(s.follower_errors)[0, :2], [0.0, 0.0], atol=1e-6)

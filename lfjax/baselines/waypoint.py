@@ -59,12 +59,12 @@ class WaypointController:
         segments = geo.wall_segments(params)
         lidar_min = jax.vmap(lambda p: jnp.min(lidar_scan(p[:2], p[2], segments)))(ends)  # [40]
         cost = cost + 100.0 * (lidar_min < self.margin)
-        # ... and rollouts that end too close to where the follower is now (it is still coming).
-        f = state.follower
-        f_ahead = f[:2] + 0.45 * self.horizon * self.dt * jnp.stack([jnp.cos(f[2]), jnp.sin(f[2])])
-        gaps = jnp.minimum(jnp.linalg.norm(ends[:, :2] - f[None, :2], axis=-1),
-                           jnp.linalg.norm(ends[:, :2] - f_ahead[None], axis=-1))
-        too_close = gaps < 2 * self.robot_gap
+        # ... and rollouts that end too close to where any follower is now (it is still coming).
+        f = state.follower.reshape(-1, 3)  # [N, 3]
+        f_ahead = f[:, :2] + 0.45 * self.horizon * self.dt * jnp.stack([jnp.cos(f[:, 2]), jnp.sin(f[:, 2])], -1)
+        gaps = jnp.minimum(jnp.linalg.norm(ends[:, None, :2] - f[None, :, :2], axis=-1),
+                           jnp.linalg.norm(ends[:, None, :2] - f_ahead[None], axis=-1))  # [40, N]
+        too_close = jnp.any(gaps < 2 * self.robot_gap, axis=-1)  # [40]
         cost = cost + 10.0 * too_close
         return jnp.argmin(cost).astype(jnp.int32)
 

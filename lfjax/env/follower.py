@@ -53,3 +53,83 @@ def pd_command(
     v = jnp.clip(k_vp * errors[0] + k_vd * de_x, 0.0, v_max)
     omega = jnp.clip(k_wp * errors[2] + k_wd * de_theta, -omega_max, omega_max)
     return v, omega
+
+
+# ------------------------------------------------------------------------------------------------------
+# Platoons (world.md §16): a lossy, jittered channel per link, and path-following for the leader topology.
+
+CHANNEL_STREAM = 0x4C4E4B  # folded into the step key for the channel's draws (apart from anything else)
+NEVER = 2**30  # arrival step of a lost message
+
+
+def virtual_target(pose: jax.Array, d_des: float | jax.Array) -> jax.Array:
+    """The point `d_des` behind a pose (x, y, θ) along its heading → [2] (eq. 4's target)."""
+    return jnp.stack([pose[0] - d_des * jnp.cos(pose[2]), pose[1] - d_des * jnp.sin(pose[2])])
+
+
+def point_errors(follower_pose: jax.Array, target: jax.Array) -> jax.Array:
+    """(e_x, e_y, e_θ) of a target point [2] in the follower frame → [3] (as `target_errors`)."""
+    c, s = jnp.cos(follower_pose[2]), jnp.sin(follower_pose[2])
+    rx, ry = target[0] - follower_pose[0], target[1] - follower_pose[1]
+    e_x = c * rx + s * ry
+    e_y = -s * rx + c * ry
+    return jnp.stack([e_x, e_y, jnp.arctan2(e_y, e_x)])
+
+
+def channel_draws(key: jax.Array, num_links: int, delay_min: jax.Array, delay_max: jax.Array,
+                  packet_loss: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """This step's message delay [N] int32, uniform in [delay_min, delay_max], and lost flags [N] bool."""
+    bits = jax.random.bits(jax.random.fold_in(key, CHANNEL_STREAM), (2, num_links), jnp.uint32)
+    span = jnp.maximum(delay_max - delay_min + 1, 1).astype(jnp.uint32)
+    delay = delay_min + (bits[0] % span).astype(jnp.int32)
+    u = (bits[1] >> 8).astype(jnp.float32) * (2.0**-24)  # uniform in [0, 1), 24 bits
+    return delay, u < packet_loss
+
+
+def channel_step(buffer: jax.Array, head: jax.Array, arrival: jax.Array, received: jax.Array,
+                 received_step: jax.Array, sent: jax.Array, t: jax.Array, delay: jax.Array, lost: jax.Array
+                 ) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array, jax.Array]:
+    """Send one message per link at step t and deliver the newest one that has arrived.
+
+    buffer [N, L, 3] the last L sent poses (ring, shared write head), arrival [N, L] int32 the step each
+    arrives (NEVER if lost), received [N, 3] / received_step [N] the newest message delivered so far and
+    its send step; sent [N, 3] this step's messages, delay [N] in [0, L − 1], lost [N].
+    Returns (buffer, head, arrival, received, received_step). With delay ≡ L − 1 and no loss this is
+    `push_and_read`: step t delivers the pose sent at step t − (L − 1)."""
+    length = buffer.shape[1]
+    buffer = buffer.at[:, head].set(sent)
+    arrival = arrival.at[:, head].set(jnp.where(lost, NEVER, t + jnp.clip(delay, 0, length - 1)))
+    # The newest arrived message newer than the one held; oldest age first, so a newer one overwrites.
+    best_age = jnp.full(received_step.shape, length, jnp.int32)
+    pose = received
+    for age in range(length - 1, -1, -1):
+        slot = (head - age) % length
+        ok = (arrival[:, slot] <= t) & (t - age > received_step)  # [N]
+        best_age = jnp.where(ok, age, best_age)
+        pose = jnp.where(ok[:, None], buffer[:, slot], pose)
+    got = best_age < length
+    return buffer, (head + 1) % length, arrival, pose, jnp.where(got, t - best_age, received_step)
+
+
+def trail_push(trail: jax.Array, position: jax.Array, spacing: float) -> jax.Array:
+    """Add `position` [2] at the front of the breadcrumb trail [K, 2] (newest first) once it is `spacing`
+    from the newest crumb (so K crumbs cover at least K·spacing of path however slowly the leader moves)."""
+    d = position - trail[0]
+    far = d[0] * d[0] + d[1] * d[1] >= spacing * spacing
+    return jnp.where(far, jnp.concatenate([position[None], trail[:-1]], 0), trail)
+
+
+def point_along_path(points: jax.Array, s: jax.Array | float) -> jax.Array:
+    """The point [2] at arc length s along the polyline points [M, 2] (from points[0]); past its end, on the
+    straight extension of the last segment."""
+    seg = points[1:] - points[:-1]  # [M-1, 2]
+    length = jnp.sqrt(jnp.sum(seg * seg, -1))  # [M-1]
+    end = jnp.cumsum(length)  # arc length at each segment's end
+    start = end - length
+    frac = (s - start) / jnp.where(length > 0, length, 1.0)
+    last = jnp.arange(seg.shape[0]) == seg.shape[0] - 1
+    inside = ((s >= start) & (s < end)) | (last & (s >= end))  # the last segment also takes the extension
+    frac = jnp.where(last, jnp.maximum(frac, 0.0), jnp.clip(frac, 0.0, 1.0))
+    cand = points[:-1] + frac[:, None] * seg  # [M-1, 2]
+    pick = inside & ~jnp.concatenate([jnp.zeros((1,), bool), jnp.cumsum(inside)[:-1] > 0])  # the first one
+    return jnp.where(s <= 0, points[0], jnp.sum(jnp.where(pick[:, None], cand, 0.0), 0))

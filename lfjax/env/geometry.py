@@ -42,6 +42,14 @@ class EnvParams:
     start_x: jax.Array | float = 2.0
     start_y: jax.Array | float = 1.7
     start_theta: jax.Array | float = math.pi / 2
+    # The channel of every leader/predecessor → follower link (world.md §16): each message's delay in steps is
+    # uniform in [delay_min, delay_max] (int32, ≤ EnvConfig.tau_delay), each is lost with `packet_loss`.
+    delay_min: jax.Array | int = 4
+    delay_max: jax.Array | int = 4
+    packet_loss: jax.Array | float = 0.0
+
+
+INT_FIELDS = ("delay_min", "delay_max")  # EnvParams leaves that stay int32 (everything else is float32)
 
 
 def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, hi_open: bool = True) -> None:
@@ -53,8 +61,9 @@ def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, 
         raise ValueError(f"EnvParams.{name} must be in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
 
 
-def validate_params(params: EnvParams, max_range: float = 3.0) -> EnvParams:
-    """Raise `ValueError` naming the field if a concrete (unbatched or batched) geometry is invalid."""
+def validate_params(params: EnvParams, max_range: float = 3.0, tau_delay: int = 4) -> EnvParams:
+    """Raise `ValueError` naming the field if a concrete (unbatched or batched) geometry is invalid; the
+    channel's delays must be integers within the delay buffer's bound `tau_delay` (EnvConfig.tau_delay)."""
     for leaf in jax.tree_util.tree_leaves(params):
         if isinstance(leaf, jax.core.Tracer):
             raise ValueError("validate_params needs concrete values, not traced ones")
@@ -71,6 +80,11 @@ def validate_params(params: EnvParams, max_range: float = 3.0) -> EnvParams:
         _check("start_x", p["start_x"], 0.0, WORLD_SIZE)
         _check("start_y", p["start_y"], 0.0, p["wall_y"])
         _check("start_theta", p["start_theta"], -4 * math.pi, 4 * math.pi)
+        for name, lo in (("delay_min", 0.0), ("delay_max", p["delay_min"])):
+            if p[name] != round(p[name]):
+                raise ValueError(f"EnvParams.{name} must be an int, got {p[name]!r}")
+            _check(name, p[name], lo, float(tau_delay), lo_open=False, hi_open=False)
+        _check("packet_loss", p["packet_loss"], 0.0, 1.0, lo_open=False, hi_open=False)
     return params
 
 
@@ -81,8 +95,11 @@ def fixed_geometry(
     door_y: float = 6.5,
     door_width: float = 1.0,
     d_coll: float = 0.5,
+    delay_min: int = 4,
+    delay_max: int = 4,
+    packet_loss: float = 0.0,
 ) -> EnvParams:
-    """A validated fixed geometry with the world.md §2 start pose (2.0, 1.7, π/2)."""
+    """A validated fixed geometry with the world.md §2 start pose (2.0, 1.7, π/2) and the given channel."""
     params = EnvParams(
         wall_y=float(wall_y),
         gap_x=float(gap_x),
@@ -90,13 +107,18 @@ def fixed_geometry(
         door_y=float(door_y),
         door_width=float(door_width),
         d_coll=float(d_coll),
+        delay_min=int(delay_min),
+        delay_max=int(delay_max),
+        packet_loss=float(packet_loss),
     )
-    return validate_params(params)
+    return validate_params(params, tau_delay=max(4, int(delay_max)))
 
 
 def as_arrays(params: EnvParams) -> EnvParams:
-    """Every leaf as a float32 array (so Python-float and array params trace to one program)."""
-    return jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float32), params)
+    """Every leaf as a float32 array, the channel delays as int32 (so Python-number and array params trace
+    to one program)."""
+    floats = jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float32), params)
+    return floats.replace(**{k: jnp.asarray(getattr(params, k), jnp.int32) for k in INT_FIELDS})
 
 
 def wall_segments(params: EnvParams) -> jax.Array:
@@ -185,15 +207,52 @@ def eval_params(name: str, key: jax.Array | None = None) -> EnvParams:
     return sample_geometry(key, base, 1.0)
 
 
+CHANNEL_SAMPLE_STREAM = 0x43484E4C  # folded into an episode's key for its channel draws (apart from the geometry's)
+
+
+@struct.dataclass
+class ChannelDistribution:
+    """Per-episode channel ranges (world.md §16), each an inclusive (lo, hi) pair: delay_min uniform over the
+    ints of `delay_min`, delay_max = max(delay_min, a uniform int of `delay_max`), packet_loss uniform in
+    `packet_loss`."""
+
+    delay_min: jax.Array  # [2] int32
+    delay_max: jax.Array  # [2] int32
+    packet_loss: jax.Array  # [2] float32
+
+    @classmethod
+    def make(cls, delay_min: tuple[int, int] = (4, 4), delay_max: tuple[int, int] = (4, 4),
+             packet_loss: tuple[float, float] = (0.0, 0.0), tau_delay: int = 4) -> ChannelDistribution:
+        """Validated ranges (every delay within [0, tau_delay], loss within [0, 1], lo ≤ hi)."""
+        for name, pair, hi in (("delay_min", delay_min, tau_delay), ("delay_max", delay_max, tau_delay),
+                               ("packet_loss", packet_loss, 1.0)):
+            lo_v, hi_v = pair
+            if not (0 <= lo_v <= hi_v <= hi):
+                raise ValueError(f"ChannelDistribution.{name} must be (lo, hi) with 0 <= lo <= hi <= {hi:g}, got {pair!r}")
+        return cls(jnp.asarray(delay_min, jnp.int32), jnp.asarray(delay_max, jnp.int32),
+                   jnp.asarray(packet_loss, jnp.float32))
+
+    def apply(self, key: jax.Array, params: EnvParams) -> EnvParams:
+        """`params` with this episode's channel drawn from `key`."""
+        k1, k2, k3 = jax.random.split(jax.random.fold_in(key, CHANNEL_SAMPLE_STREAM), 3)
+        d_min = jax.random.randint(k1, (), self.delay_min[0], self.delay_min[1] + 1, jnp.int32)
+        d_max = jnp.maximum(d_min, jax.random.randint(k2, (), self.delay_max[0], self.delay_max[1] + 1, jnp.int32))
+        loss = jax.random.uniform(k3, (), jnp.float32, self.packet_loss[0], self.packet_loss[1])
+        return params.replace(delay_min=d_min, delay_max=d_max, packet_loss=loss)
+
+
 @struct.dataclass
 class GeometryDistribution:
-    """Where a new episode's geometry comes from: `base` randomised at `strength` (0 = start jitter only)."""
+    """Where a new episode's geometry comes from: `base` randomised at `strength` (0 = start jitter only);
+    with `channel` (default None = off) also a fresh channel per episode, else the base's channel."""
 
     base: EnvParams
     strength: jax.Array | float = 0.0
+    channel: ChannelDistribution | None = None
 
     def sample(self, key: jax.Array) -> EnvParams:
-        return sample_geometry(key, self.base, self.strength)
+        params = sample_geometry(key, self.base, self.strength)
+        return params if self.channel is None else self.channel.apply(key, params)
 
 
 GeometrySpec = str | EnvParams | GeometryDistribution | None  # what `as_distribution` accepts
@@ -212,7 +271,7 @@ def as_distribution(geometry: GeometrySpec) -> GeometryDistribution:
     if geometry is None:
         geometry = "hard"
     if isinstance(geometry, GeometryDistribution):
-        return _dist(geometry.base, geometry.strength)
+        return _dist(geometry.base, geometry.strength, geometry.channel)
     if isinstance(geometry, str):
         if geometry == "generalization":
             return _dist(eval_params("hard"), 1.0)
@@ -225,6 +284,6 @@ def as_distribution(geometry: GeometrySpec) -> GeometryDistribution:
     )
 
 
-def _dist(base: EnvParams, strength) -> GeometryDistribution:
+def _dist(base: EnvParams, strength, channel: ChannelDistribution | None = None) -> GeometryDistribution:
     # float32 arrays throughout, so every distribution traces to the same compiled program
-    return GeometryDistribution(as_arrays(base), jnp.asarray(strength, jnp.float32))
+    return GeometryDistribution(as_arrays(base), jnp.asarray(strength, jnp.float32), channel)
