@@ -27,7 +27,7 @@ from matplotlib.patches import Arc, Circle, Polygon
 
 from lfjax.env import geometry as geo
 from lfjax.env.curriculum import CurriculumConfig, sample_episode_params, stage
-from lfjax.env.env import OBS_DIM, OUTCOMES, EnvConfig, EnvState, LeaderFollowerEnv
+from lfjax.env.env import OUTCOMES, EnvConfig, EnvState, LeaderFollowerEnv
 from lfjax.env.lidar import beam_offsets
 
 COLORS = {
@@ -54,8 +54,8 @@ class Trajectory:
     """One episode as numpy arrays over T + 1 states (the reset state first, the final state last)."""
 
     leader: np.ndarray  # [T+1, 3] (x, y, θ)
-    follower: np.ndarray  # [T+1, 3]
-    target: np.ndarray  # [T+1, 2] the follower's virtual target (d_des behind the delayed leader pose)
+    followers: np.ndarray  # [T+1, N, 3]
+    targets: np.ndarray  # [T+1, N, 2] each follower's virtual target on the step into this state (world.md §16)
     ranges: np.ndarray  # [T+1, num_beams] LiDAR ranges in metres
     lidar_min: np.ndarray  # [T+1]
     follower_clearance: np.ndarray  # [T+1] follower centre to the nearest wall
@@ -69,12 +69,23 @@ class Trajectory:
     def time(self) -> float:
         return self.steps * self.dt
 
+    @property
+    def follower(self) -> np.ndarray:
+        """Follower 1's poses [T+1, 3]."""
+        return self.followers[:, 0]
+
+    @property
+    def target(self) -> np.ndarray:
+        """Follower 1's virtual target [T+1, 2]."""
+        return self.targets[:, 0]
+
 
 def virtual_target(state: EnvState, d_des: float) -> jax.Array:
-    """The point [2] the follower chases on its next step: `d_des` behind the leader pose of `tau_delay`
-    steps ago (the oldest entry of the delay ring buffer, which `push_and_read` reads next)."""
-    length = state.delay_buffer.shape[0]
-    delayed = state.delay_buffer[(state.delay_head + 1) % length]
+    """The point [2] follower 1 chases on its next step under the default fixed channel (delay tau_delay,
+    no loss; predecessor topology): `d_des` behind the leader pose of `tau_delay` steps ago (the oldest entry
+    of its link's delay ring buffer). For any channel and topology use `LeaderFollowerEnv.follower_targets`."""
+    length = state.delay_buffer.shape[-2]
+    delayed = state.delay_buffer[0, (state.delay_head + 1) % length]
     return delayed[:2] - d_des * jnp.stack([jnp.cos(delayed[2]), jnp.sin(delayed[2])])
 
 
@@ -106,8 +117,8 @@ def make_rollout(env: LeaderFollowerEnv, policy: Any, num_steps: int | None = No
 
     def record(s: EnvState) -> dict[str, jax.Array]:
         return {
-            "leader": s.leader, "follower": s.follower, "target": virtual_target(s, cfg.d_des),
-            "ranges": s.obs[OBS_DIM:] * cfg.max_range, "lidar_min": s.info["lidar_min"],
+            "leader": s.leader, "followers": s.follower, "targets": env.follower_targets(s),
+            "ranges": s.obs[cfg.obs_layout.lidar] * cfg.max_range, "lidar_min": s.info["lidar_min"],
             "follower_clearance": s.info["follower_clearance"],
             "outcome": s.info["outcome"], "goal_distance": s.info["goal_distance"],
         }
@@ -137,7 +148,7 @@ def make_rollout(env: LeaderFollowerEnv, policy: Any, num_steps: int | None = No
         cat = lambda name: np.concatenate([np.asarray(first[name])[None], np.asarray(out[name])[:steps]])  # noqa: E731
         outcome = int(out["outcome"][steps - 1])
         return Trajectory(
-            leader=cat("leader"), follower=cat("follower"), target=cat("target"), ranges=cat("ranges"),
+            leader=cat("leader"), followers=cat("followers"), targets=cat("targets"), ranges=cat("ranges"),
             lidar_min=cat("lidar_min"), follower_clearance=cat("follower_clearance"),
             actions=np.asarray(out["action"][:steps]), outcome=OUTCOMES[outcome],
             steps=steps, dt=cfg.dt, final_goal_distance=float(out["goal_distance"][steps - 1]),
@@ -312,19 +323,21 @@ def draw_d_coll(ax: Axes, pose: np.ndarray, d_coll: float, fov: float, *, color:
 def draw_trajectory(ax: Axes, traj: Trajectory, *, follower: bool = True, lw: float = 1.4,
                     leader_label: str | None = "leader path (waypoint)",
                     follower_label: str | None = "follower path") -> None:
-    """The leader's path dashed, the follower's dotted."""
+    """The leader's path dashed, every follower's dotted (one legend entry for all)."""
     ax.plot(traj.leader[:, 0], traj.leader[:, 1], ls=(0, (4, 2)), lw=lw, color=COLORS["leader"], zorder=4,
             label=leader_label)
     if follower:
-        ax.plot(traj.follower[:, 0], traj.follower[:, 1], ls=(0, (1, 1.5)), lw=lw, color=COLORS["follower"],
-                zorder=4, label=follower_label)
+        for k in range(traj.followers.shape[1]):
+            ax.plot(traj.followers[:, k, 0], traj.followers[:, k, 1], ls=(0, (1, 1.5)), lw=lw,
+                    color=COLORS["follower"], zorder=4, label=follower_label if k == 0 else None)
 
 
 def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config: EnvConfig, *,
                lidar: bool = True, d_coll: bool = True, target: bool = True, d_des: bool = False,
                fontsize: float = 7.0) -> dict[str, Any]:
-    """Leader (L) and follower (F) at step `t` of `traj`, the LiDAR rays, the d_coll arc and the virtual
-    target; `d_des` adds a dimension line between the robots. Returns the artists (for animations)."""
+    """Leader (L) and followers (F, or F1 … FN) at step `t` of `traj`, the LiDAR rays, the d_coll arc and
+    the virtual targets; `d_des` adds a dimension line between the leader and follower 1. Returns the artists
+    (for animations; "follower" is follower 1, "follower2" … the others, "target" follower 1's target)."""
     out: dict[str, Any] = {}
     lp, fp = traj.leader[t], traj.follower[t]
     if lidar:
@@ -332,10 +345,16 @@ def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config
     if d_coll:
         out["d_coll"] = draw_d_coll(ax, lp, param_floats(params)["d_coll"], config.fov, fontsize=fontsize)
     out["leader"] = RobotArtist(ax, lp, config.body_radius, COLORS["leader"], "L")
-    out["follower"] = RobotArtist(ax, fp, config.body_radius, COLORS["follower"], "F")
+    n = traj.followers.shape[1]
+    out["follower"] = RobotArtist(ax, fp, config.body_radius, COLORS["follower"], "F" if n == 1 else "F1")
+    for k in range(1, n):
+        out[f"follower{k + 1}"] = RobotArtist(ax, traj.followers[t, k], config.body_radius, COLORS["follower"],
+                                              f"F{k + 1}")
     if target:
         (out["target"],) = ax.plot(*traj.target[t], marker="x", ms=6, mew=1.6, color=COLORS["target"], zorder=12,
                                    ls="none", label="follower's virtual target")
+        for k in range(1, n):
+            ax.plot(*traj.targets[t, k], marker="x", ms=6, mew=1.6, color=COLORS["target"], zorder=12, ls="none")
     if d_des:
         # Right of the robots (the labels are on their left), a dimension line L ↔ F.
         nx, ny = math.sin(lp[2]), -math.cos(lp[2])

@@ -125,7 +125,7 @@ def point_along_path(points: jax.Array, s: jax.Array | float) -> jax.Array:
     seg = points[1:] - points[:-1]  # [M-1, 2]
     length = jnp.sqrt(jnp.sum(seg * seg, -1))  # [M-1]
     end = jnp.cumsum(length)  # arc length at each segment's end
-    start = end - length
+    start = jnp.concatenate([jnp.zeros((1,), end.dtype), end[:-1]])  # (not end − length: the intervals must tile)
     frac = (s - start) / jnp.where(length > 0, length, 1.0)
     last = jnp.arange(seg.shape[0]) == seg.shape[0] - 1
     inside = ((s >= start) & (s < end)) | (last & (s >= end))  # the last segment also takes the extension
