@@ -97,6 +97,9 @@ def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_conf
             done=jnp.zeros((n,), bool), outcome=jnp.zeros((n,), jnp.int32),
             steps=jnp.zeros((n,), jnp.int32), final_distance=state.info["goal_distance"],
             ret=jnp.zeros((n,), jnp.float32),
+            spacing_sq=jnp.zeros((n, env_config.num_followers), jnp.float32),  # Σ_t e_i(t)² per episode
+            spacing_max=jnp.zeros((n, env_config.num_followers), jnp.float32),
+            follower_collided=jnp.zeros((n, env_config.num_followers), bool),
         )
 
         def cond(c):
@@ -105,19 +108,25 @@ def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_conf
         def body(c):
             k, k_act = jax.random.split(c["key"])
             a = act(policy_params, c["state"].obs, c["state"], params, k_act)
-            s = jax.vmap(env.step, in_axes=(None, 0, 0, 0))(k, c["state"], a, params)
+            # One env key per episode (the channel's draws); the shared k stays the act/loop stream.
+            s = jax.vmap(env.step)(jax.random.split(k, n), c["state"], a, params)
             live = ~c["done"]
             ended = live & (s.terminated | s.truncated)
+            e = s.info["spacing_error"]  # [n, N]
             return dict(
                 state=s, t=c["t"] + 1, key=k, done=c["done"] | ended,
                 outcome=jnp.where(ended, s.info["outcome"], c["outcome"]),
                 steps=c["steps"] + live.astype(jnp.int32),
                 final_distance=jnp.where(live, s.info["goal_distance"], c["final_distance"]),
                 ret=c["ret"] + jnp.where(live, s.reward, 0.0),
+                spacing_sq=c["spacing_sq"] + jnp.where(live[:, None], e * e, 0.0),
+                spacing_max=jnp.maximum(c["spacing_max"], jnp.where(live[:, None], e, 0.0)),
+                follower_collided=jnp.where(ended[:, None], s.info["follower_collided"], c["follower_collided"]),
             )
 
         c = jax.lax.while_loop(cond, body, carry0)
-        return {k: c[k] for k in ("outcome", "steps", "final_distance", "ret")} | {"params": params}
+        keep = ("outcome", "steps", "final_distance", "ret", "spacing_sq", "spacing_max", "follower_collided")
+        return {k: c[k] for k in keep} | {"params": params}
 
     return run
 
@@ -170,6 +179,30 @@ def summarize(outcome: np.ndarray, steps: np.ndarray, final_distance: np.ndarray
     return out
 
 
+def formation_metrics(outcome: np.ndarray, steps: np.ndarray, spacing_sq: np.ndarray, spacing_max: np.ndarray,
+                      follower_collided: np.ndarray) -> dict[str, Any]:
+    """Per-follower formation metrics over E episodes of N followers (world.md §16); arrays [E], [E], [E, N].
+
+    spacing_rmse[i]: sqrt(Σ_episodes Σ_t e_i(t)² / Σ_episodes steps), e_i the distance of follower i to its
+    virtual target after each step; spacing_max[i]: the mean over episodes of the episode's max e_i;
+    string_gain[i − 2] (i ≥ 2): ‖e_i‖₂ / ‖e_{i−1}‖₂ over all steps of all episodes, string_gain_max its
+    maximum down the chain (≤ 1: string-stable; None for N = 1); follower_collision_rate[i]: the share of
+    episodes that ended in a collision with follower i involved (a wall, or touching another robot)."""
+    total = max(int(np.sum(steps)), 1)
+    sq = np.sum(spacing_sq.astype(np.float64), 0)  # [N]
+    gains = [float(np.sqrt(sq[i] / sq[i - 1])) if sq[i - 1] > 0 else None for i in range(1, sq.shape[0])]
+    ended_in_collision = np.isin(outcome, [COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS])[:, None]
+    finite = [g for g in gains if g is not None]
+    return {
+        "num_followers": int(sq.shape[0]),
+        "spacing_rmse": np.sqrt(sq / total).tolist(),
+        "spacing_max": np.mean(spacing_max.astype(np.float64), 0).tolist(),
+        "string_gain": gains,
+        "string_gain_max": max(finite) if finite else None,
+        "follower_collision_rate": np.mean(follower_collided & ended_in_collision, 0).tolist(),
+    }
+
+
 def evaluate(
     policy: Any,
     params: geo.EnvParams | str = "hard",
@@ -189,5 +222,9 @@ def evaluate(
     out = summarize(np.asarray(res["outcome"]), np.asarray(res["steps"]), np.asarray(res["final_distance"]),
                     env_config.dt)
     out["return_mean"] = float(np.mean(res["ret"]))
+    out.update(formation_metrics(np.asarray(res["outcome"]), np.asarray(res["steps"]), np.asarray(res["spacing_sq"]),
+                                 np.asarray(res["spacing_max"]), np.asarray(res["follower_collided"])))
+    # In platoon mode an episode succeeds when the last robot is out, so its time to goal is that time.
+    out["time_to_last_out_mean"] = out["time_to_goal_mean"] if env_config.success_mode == "platoon" else None
     out["geometry"] = params if isinstance(params, str) else "fixed"
     return out

@@ -216,3 +216,29 @@ def test_brax_auto_reset_replays_the_first_state():
     i = int(np.argmax(np.asarray(s.done)))
     np.testing.assert_allclose(np.asarray(s.obs[i]), np.asarray(s0.obs[i]), atol=1e-6)
     np.testing.assert_allclose(float(s.pipeline_state.params.gap_x[i]), float(s0.pipeline_state.params.gap_x[i]))
+
+
+# ---------------------------------------------------------------- platoons (world.md §16)
+def test_gymnasium_passes_platoon_fields_through():
+    env = gym.make(ENV_ID, frame_stack=1, num_followers=3, follower_obs="first_and_last",
+                   success_mode="platoon", render_mode="rgb_array").unwrapped
+    assert env.config.num_followers == 3 and env.config.success_mode == "platoon"
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (40,) and env.observation_space.shape == (40,)
+    obs, *_ = env.step(0)
+    assert env.observation_space.contains(obs)
+    assert np.asarray(env._state.inner.follower).shape == (3, 3)
+    assert env.render().shape[-1] == 3
+
+
+def test_brax_passes_platoon_fields_through():
+    import brax.envs
+
+    from lfjax.env.adapters import brax_env
+
+    env = brax.envs.get_environment(brax_env.BRAX_ENV_NAME, frame_stack=1, num_followers=2,
+                                    follower_topology="leader", follower_obs="first_and_last")
+    assert env.config.num_followers == 2 and env.observation_size == 40
+    s = jax.jit(env.step)(jax.jit(env.reset)(jax.random.PRNGKey(0)), jnp.int32(3))
+    chex.assert_shape(s.pipeline_state.env_state.inner.follower, (2, 3))
+    chex.assert_shape(s.obs, (40,))

@@ -51,3 +51,38 @@ def test_validation_key_is_not_the_evaluation_key():
 
     assert VALIDATION_KEY != EVAL_KEY
     assert len({CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY, 1}) == 4  # 1: the earlier second test draw
+
+
+def test_evaluate_reports_formation_metrics():
+    from lfjax.baselines import WaypointController
+    from lfjax.env.env import EnvConfig
+
+    m = lfjax.evaluate(WaypointController(), "hard", num_episodes=6, env_config=EnvConfig(num_followers=3))
+    assert m["success_rate"] == 1.0 and m["num_followers"] == 3
+    assert len(m["spacing_rmse"]) == len(m["spacing_max"]) == len(m["follower_collision_rate"]) == 3
+    assert all(0.0 < r <= x for r, x in zip(m["spacing_rmse"], m["spacing_max"]))
+    assert len(m["string_gain"]) == 2 and m["string_gain_max"] == max(m["string_gain"]) > 0
+    assert m["follower_collision_rate"] == [0.0, 0.0, 0.0] and m["time_to_last_out_mean"] is None
+    one = lfjax.evaluate(WaypointController(), "hard", num_episodes=6)
+    assert one["string_gain_max"] is None and len(one["spacing_rmse"]) == 1
+    plat = lfjax.evaluate(WaypointController(), "hard", num_episodes=6,
+                          env_config=EnvConfig(num_followers=2, success_mode="platoon"))
+    assert plat["success_rate"] == 1.0 and plat["time_to_last_out_mean"] > one["time_to_goal_mean"]
+
+
+def test_formation_metrics_by_hand():
+    import numpy as np
+
+    from lfjax.evaluate import formation_metrics
+
+    outcome = np.array([4, 1])  # a robot collision, a success
+    steps = np.array([10, 30])
+    sq = np.array([[4.0, 1.0], [36.0, 9.0]])  # Σ e² per episode, 2 followers
+    mx = np.array([[1.0, 0.5], [2.0, 1.0]])
+    hit = np.array([[False, True], [True, True]])  # the success's flags must not count
+    m = formation_metrics(outcome, steps, sq, mx, hit)
+    np.testing.assert_allclose(m["spacing_rmse"], [np.sqrt(40 / 40), np.sqrt(10 / 40)])
+    np.testing.assert_allclose(m["spacing_max"], [1.5, 0.75])
+    np.testing.assert_allclose(m["string_gain"], [np.sqrt(10 / 40)])
+    assert m["string_gain_max"] == m["string_gain"][0]
+    assert m["follower_collision_rate"] == [0.0, 0.5]

@@ -205,7 +205,7 @@ def _episode(policy: Policy, params: geo.EnvParams, runtime: LeaderPolicy | None
             top2 = np.sort(q)[-2:]
             margins.append(float(top2[1] - top2[0]))  # how near the greedy choice was to a tie
         else:
-            leader, follower = np.asarray(state.inner.leader, np.float64), np.asarray(state.inner.follower, np.float64)
+            leader, follower = np.asarray(state.inner.leader, np.float64), np.asarray(state.inner.follower[0], np.float64)
             runtime.act(_synthetic_scan(leader, segments), leader, relative_pose(leader, follower)[:2], mission)
             a = runtime.last_action
             obs_gap = max(obs_gap, float(np.max(np.abs(runtime.frames.reshape(-1) - np.asarray(state.obs)))))
@@ -344,3 +344,15 @@ except ImportError:
 """
     r = subprocess.run([str(py), "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert r.returncode == 0 and r.stdout.strip() == "ok: no jax", r.stdout + r.stderr[-2000:]
+
+
+def test_runtime_mirrors_the_observation_layout():
+    """runtime/ is JAX-free, so it mirrors lfjax's `ObsLayout` as constants: they must agree."""
+    from lfjax.env.env import ObsLayout
+    from lfjax_runtime import observation as rt_obs
+
+    layout = ObsLayout()
+    assert rt_obs.HEAD_DIM == layout.head_dim
+    assert rt_obs.FRAME_LAYOUT == layout.head_names
+    cfg = rt_obs.ObservationConfig()
+    assert cfg.frame_dim == EnvConfig().obs_dim == layout.dim

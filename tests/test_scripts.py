@@ -128,3 +128,21 @@ def test_train_queue_trains_lands_and_skips(tmp_path):
     r = queue("quick")
     assert r.returncode == 0 and "STOP present: not starting quick" in r.stdout
     assert not (tmp_path / "runs" / "quick").exists()
+
+
+def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
+    out = tmp_path / "grid.json"
+    seed = tiny_results / "runs" / "full" / "seed0"
+    r = _py("scripts/platoon_eval.py", "--policy", "waypoint", "--policy", str(seed), "--geometry", "hard",
+            "generalization", "--followers", "1", "3", "--packet-loss", "0", "0.3", "--topology", "predecessor",
+            "--success-mode", "leader", "platoon", "--episodes", "3", "--out", str(out))
+    assert r.returncode == 0, r.stderr[-3000:]
+    data = json.loads(out.read_text())
+    assert data["command"].startswith("python scripts/platoon_eval.py") and "git_commit" in data
+    rows = data["rows"]
+    assert len(rows) == 2 * 2 * 2 * 2 * 2  # policies × geometries × N × losses × modes
+    assert {r["policy"] for r in rows} == {"waypoint", "full/seed0"}
+    for row in rows:
+        assert len(row["spacing_rmse"]) == len(row["follower_collision_rate"]) == row["num_followers"]
+    bad = _py("scripts/platoon_eval.py", "--policy", "oracle", "--out", str(out))
+    assert bad.returncode == 2 and "oracle" in bad.stderr

@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 
 from lfjax.env.actions import golden_ratio_actions
+from lfjax.env.env import ObsLayout
 from lfjax.env.kinematics import wrap_angle
 from lfjax.env.lidar import beam_offsets
 
@@ -19,15 +20,16 @@ class APFController:
 
     def __init__(self, actions: jax.Array | None = None, k_att: float = 1.0, eta: float = 0.25, rho0: float = 1.0,
                  k_omega: float = 2.0, num_beams: int = 21, fov: float = 2 * jnp.pi / 3, max_range: float = 3.0,
-                 obs_pos_scale: float = 8.0, frame_stack: int = 1):
+                 obs_pos_scale: float = 8.0, frame_stack: int = 1, follower_obs: str = "first"):
         self.actions = golden_ratio_actions() if actions is None else actions
         self.k_att, self.eta, self.rho0, self.k_omega = k_att, eta, rho0, k_omega
         self.offsets = beam_offsets(num_beams, fov)
         self.max_range, self.obs_pos_scale, self.frame_stack = max_range, obs_pos_scale, frame_stack
+        self.layout = ObsLayout(num_beams, follower_obs)
 
     def _act_one(self, obs: jax.Array) -> jax.Array:
-        target = obs[:2] * self.obs_pos_scale  # target in the leader frame
-        ranges = obs[15:15 + self.offsets.shape[0]] * self.max_range  # [21]
+        target = obs[self.layout.target_error] * self.obs_pos_scale  # target in the leader frame
+        ranges = obs[self.layout.lidar] * self.max_range  # [num_beams]
         dist = jnp.linalg.norm(target)
         f_att = self.k_att * target / jnp.maximum(dist, 1e-6) * jnp.minimum(dist, 1.0)
         near = ranges < self.rho0

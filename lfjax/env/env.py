@@ -209,7 +209,7 @@ class EnvState:
     delay_arrival: jax.Array  # [N, L] int32 step at which each buffered message arrives (NEVER: lost)
     received: jax.Array  # [N, 3] the newest message each follower has received
     received_step: jax.Array  # [N] int32 the step it was sent
-    trail: jax.Array  # [N, K, 2] breadcrumbs of the received leader path, newest first (leader topology)
+    trail: jax.Array | None  # [N, K, 2] breadcrumbs of the received leader path, newest first (leader topology)
     leader_arrived: jax.Array  # [] bool, the leader has reached the goal (platoon mode: autopilot)
 
 
@@ -374,7 +374,7 @@ class LeaderFollowerEnv:
             return jnp.broadcast_to(leader, followers.shape)
         return jnp.concatenate([leader[None], followers[:-1]])
 
-    def _targets(self, received: jax.Array, trail: jax.Array) -> jax.Array:
+    def _targets(self, received: jax.Array, trail: jax.Array | None) -> jax.Array:
         """Each follower's virtual target [N, 2] from its received pose [N, 3] (and trail [N, K, 2])."""
         cfg = self.config
         if cfg.follower_topology == "predecessor":
@@ -404,7 +404,7 @@ class LeaderFollowerEnv:
             path = jax.vmap(fol.point_along_path, in_axes=(None, 0))(_chain_path(leader, follower), arcs)
             trail = jnp.broadcast_to(path, (n, cfg.trail_length, 2))
         else:
-            trail = jnp.zeros((n, 0, 2), jnp.float32)
+            trail = None  # (an empty leaf would do, but orbax cannot checkpoint zero-size arrays)
         errors = jax.vmap(fol.point_errors)(follower, self._targets(sent, trail))
         segments = geo.wall_segments(params)
         ranges = self._scan(leader, segments)

@@ -12,7 +12,8 @@
   shape [] or [1]), or a score vector of shape [40] (e.g. logits or a one-hot from a continuous-action agent),
   of which the argmax is taken. The index is cast to int32 and clipped into [0, 39] by the env.
 - `state.pipeline_state` is a `BraxPipelineState`: the wrapped env state (`FrameStackState`) and this
-  episode's `EnvParams`. `state.obs` is the stacked observation [36 · frame_stack], newest frame first.
+  episode's `EnvParams` and the channel's key stream. `state.obs` is the stacked observation
+  [obs_dim · frame_stack], newest frame first.
 - `state.done` is 1.0 on termination (success or collision) or on the env's own time-out;
   `state.info["truncation"]` is 1.0 on a time-out (bootstrap there), `state.info["outcome"]` the int32
   outcome code (`lfjax.env.OUTCOMES`). `state.metrics` holds the reward terms and success/collision/timeout
@@ -57,6 +58,7 @@ NO_TIME_LIMIT = 2**30  # steps; "never" for the env's own time-out when time_lim
 class BraxPipelineState:
     env_state: FrameStackState
     params: geo.EnvParams
+    key: jax.Array  # the channel's key stream (split every step)
 
 
 class BraxLeaderFollower(brax_base.Env):
@@ -68,8 +70,11 @@ class BraxLeaderFollower(brax_base.Env):
         frame_stack: int = 3,
         geometry: GeometrySpec = None,
         time_limit: bool = True,
+        **env_fields,
     ):
-        config = config if config is not None else EnvConfig()
+        """`env_fields` override `EnvConfig` fields (num_followers, follower_topology, success_mode,
+        follower_obs, …; world.md §16), so `brax.envs.get_environment(name, num_followers=3)` works."""
+        config = dataclasses.replace(config if config is not None else EnvConfig(), **env_fields)
         if not time_limit:
             config = dataclasses.replace(config, max_steps=NO_TIME_LIMIT)
         self.config = config
@@ -100,7 +105,7 @@ class BraxLeaderFollower(brax_base.Env):
         s = self._env.reset(rng, params)
         zero = jnp.zeros((), jnp.float32)
         return brax_base.State(
-            pipeline_state=BraxPipelineState(s, params),
+            pipeline_state=BraxPipelineState(s, params, jax.random.fold_in(rng, 1)),
             obs=s.obs,
             reward=zero,
             done=zero,
@@ -111,13 +116,14 @@ class BraxLeaderFollower(brax_base.Env):
     def step(self, state: brax_base.State, action: jax.Array) -> brax_base.State:
         ps: BraxPipelineState = state.pipeline_state
         index = self.action_index(action)
-        s = self._env.step(jnp.zeros((2,), jnp.uint32), ps.env_state, index, ps.params)  # the env ignores the key
+        key, k_env = jax.random.split(ps.key)
+        s = self._env.step(k_env, ps.env_state, index, ps.params)  # the key draws the channel's randomness
         truncated = s.truncated & self.time_limit
         done = (s.terminated | truncated).astype(jnp.float32)
         outcome = s.info["outcome"]
         info = {**state.info, "truncation": truncated.astype(jnp.float32), "outcome": outcome}
         return state.replace(
-            pipeline_state=BraxPipelineState(s, ps.params),
+            pipeline_state=BraxPipelineState(s, ps.params, key),
             obs=s.obs,
             reward=s.reward,
             done=done,

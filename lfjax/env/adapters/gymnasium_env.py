@@ -8,8 +8,10 @@ or, through the registry (importing this module registers the id):
 
     gymnasium.make("lfjax.env.adapters.gymnasium_env:lfjax/LeaderFollower-v0", geometry="generalization")
 
+- extra keyword arguments override `EnvConfig` fields (`num_followers`, `follower_topology`, `success_mode`,
+  `follower_obs`, …; world.md §16); the channel's randomness comes from a key stream seeded at reset.
 - action space `Discrete(40)` (indices into the action table); observation space a float32 `Box` of
-  36 · frame_stack (newest frame first, world.md §7) with finite bounds: LiDAR, flags, sin/cos and the previous
+  obs_dim (36 by default; 40 with follower_obs="first_and_last") · frame_stack (newest frame first, world.md §7) with finite bounds: LiDAR, flags, sin/cos and the previous
   command in their natural ranges, distances within what max_steps of travel can reach.
 - `reset(seed=...)` is deterministic: after `super().reset(seed=seed)` the JAX key is drawn from
   `self.np_random`, and the episode's geometry is sampled from the `GeometryDistribution` with it (default:
@@ -23,8 +25,8 @@ or, through the registry (importing this module registers the id):
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -34,7 +36,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lfjax.env import geometry as geo
-from lfjax.env.env import OBS_DIM, OUTCOMES, EnvConfig, LeaderFollowerEnv
+from lfjax.env.env import OUTCOMES, EnvConfig, LeaderFollowerEnv
 from lfjax.env.geometry import GeometrySpec, as_distribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack
@@ -62,24 +64,17 @@ def _compiled(config: EnvConfig, frame_stack: int):
         return s, outputs(s)
 
     @jax.jit
-    def step(state, action, params):
-        s = env.step(jnp.zeros((2,), jnp.uint32), state, action, params)  # the env ignores the key
+    def step(key, state, action, params):
+        s = env.step(key, state, action, params)  # the key draws the channel's delays and losses
         return s, outputs(s)
 
     return env, sample, reset, step
 
 
 def observation_bounds(config: EnvConfig, frame_stack: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-component (low, high) of the stacked observation → two float32 [obs_dim · frame_stack] arrays."""
-    # The farthest any point of interest can be: across the box to the goal, plus max_steps of travel.
-    travel = (0.5 + config.follower_v_max) * config.dt * config.max_steps
-    reach = geo.WORLD_SIZE * math.sqrt(2.0) + geo.GOAL_OFFSET + config.d_des + travel
-    pos, dlf = reach / config.obs_pos_scale, reach / config.obs_dlf_scale
-    head_lo = [-pos, -pos, 0.0, 0.0, -1, -1, -1, -1, 0, 0, 0, -1, -1, -1, 0]
-    head_hi = [pos, pos, pos, dlf, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
-    assert len(head_lo) == OBS_DIM
-    lo = np.array(head_lo + [0.0] * config.num_beams, np.float32)
-    hi = np.array(head_hi + [1.0] * config.num_beams, np.float32)
+    """Per-component (low, high) of the stacked observation → two float32 [obs_dim · frame_stack] arrays
+    (one frame's bounds from `EnvConfig.obs_layout`)."""
+    lo, hi = config.obs_layout.bounds(config)
     return np.tile(lo, frame_stack), np.tile(hi, frame_stack)
 
 
@@ -94,10 +89,13 @@ class LeaderFollowerGymEnv(gym.Env):
         frame_stack: int = 3,
         geometry: GeometrySpec = None,
         render_mode: str | None = None,
+        **env_fields: Any,
     ):
+        """`env_fields` override `EnvConfig` fields (e.g. num_followers=3, follower_topology="leader",
+        success_mode="platoon", follower_obs="first_and_last"), so `gymnasium.make(..., num_followers=3)` works."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.config = config if config is not None else EnvConfig()
+        self.config = dataclasses.replace(config if config is not None else EnvConfig(), **env_fields)
         if not (isinstance(frame_stack, int) and frame_stack >= 1):
             raise ValueError(f"frame_stack must be an int in [1, inf), got {frame_stack!r}")
         self.frame_stack = frame_stack
@@ -109,10 +107,12 @@ class LeaderFollowerGymEnv(gym.Env):
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self._state = None
         self._params = None
+        self._key = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         key = jax.random.PRNGKey(int(self.np_random.integers(0, 2**31 - 1)))
+        self._key = jax.random.fold_in(key, 1)  # the channel's key stream for this episode
         params = (options or {}).get("params")
         if params is None:
             params = self._sample(key, self.distribution)
@@ -126,7 +126,8 @@ class LeaderFollowerGymEnv(gym.Env):
     def step(self, action: Any):
         if self._state is None:
             raise RuntimeError("call reset() before step()")
-        self._state, out = self._step(self._state, np.asarray(action, np.int32), self._params)
+        self._key, k = jax.random.split(self._key)
+        self._state, out = self._step(k, self._state, np.asarray(action, np.int32), self._params)
         return self._to_numpy(out)
 
     @staticmethod
@@ -149,7 +150,7 @@ class LeaderFollowerGymEnv(gym.Env):
 
 
 def render_rgb(state, params: geo.EnvParams | None, config: EnvConfig, size: int = 160) -> np.ndarray:
-    """Top-down view → uint8 [size, size, 3]: walls black, goal green, leader red, follower blue."""
+    """Top-down view → uint8 [size, size, 3]: walls black, goal green, leader red, followers blue."""
     img = np.full((size, size, 3), 255, np.uint8)
     if state is None or params is None:
         return img
@@ -174,7 +175,8 @@ def render_rgb(state, params: geo.EnvParams | None, config: EnvConfig, size: int
         img[r, c] = 0
     inner = state.inner if hasattr(state, "inner") else state
     disc(np.asarray(geo.goal_position(params)), config.goal_radius, (0, 170, 0))
-    disc(np.asarray(inner.follower), config.body_radius, (40, 80, 220))
+    for pose in np.asarray(inner.follower).reshape(-1, 3):
+        disc(pose, config.body_radius, (40, 80, 220))
     disc(np.asarray(inner.leader), config.body_radius, (220, 40, 40))
     return img
 

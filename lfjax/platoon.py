@@ -1,0 +1,71 @@
+"""Platoon evaluation grids (world.md §16): one policy over N followers × channel × topology × success mode.
+
+    rows = platoon_grid({"waypoint": WaypointController()}, geometries=("hard",), num_followers=(1, 3),
+                        packet_losses=(0.0, 0.1), num_episodes=100)
+
+Every cell is one `lfjax.evaluate` call; the channel is part of the geometry distribution (traced), so a
+policy compiles once per (N, topology, success mode) and reuses that program for every geometry and loss.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import jax
+
+from lfjax.env import geometry as geo
+from lfjax.env.env import EnvConfig
+
+ROW_METRICS = ("success_rate", "success_ci95", "collision_rate", "collision_leader_rate", "collision_follower_rate",
+               "collision_robots_rate", "timeout_rate", "time_to_goal_mean", "time_to_last_out_mean",
+               "spacing_rmse", "spacing_max", "string_gain", "string_gain_max", "follower_collision_rate",
+               "return_mean", "num_episodes")
+
+
+def channel_distribution(geometry: str, packet_loss: float = 0.0, delay_min: int = 4, delay_max: int = 4,
+                         tau_delay: int = 4) -> geo.GeometryDistribution:
+    """The named evaluation geometry's distribution (`easy|medium|hard|generalization`) with this channel."""
+    dist = geo.as_distribution(geometry)
+    base = dist.base.replace(delay_min=delay_min, delay_max=delay_max, packet_loss=packet_loss)
+    geo.validate_params(jax.device_get(base), tau_delay=tau_delay)
+    return geo.GeometryDistribution(geo.as_arrays(base), dist.strength)
+
+
+def base_env_config(policy: Any) -> EnvConfig:
+    """The env config a policy was trained with (a learned policy's own, else the default with its table)."""
+    ev = sys.modules["lfjax.evaluate"]  # the module (`lfjax.evaluate` the attribute is the function)
+    return getattr(policy, "env_config", None) or EnvConfig(action_table=ev._action_table_name(policy))
+
+
+def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = ("hard", "generalization"),
+                 num_followers: Iterable[int] = range(1, 7), packet_losses: Iterable[float] = (0.0, 0.1, 0.3),
+                 topologies: Iterable[str] = ("predecessor", "leader"),
+                 success_modes: Iterable[str] = ("leader", "platoon"), num_episodes: int = 200,
+                 key: jax.Array | None = None, progress: Any = None) -> list[dict[str, Any]]:
+    """Evaluate every policy in every cell → one row per cell: the cell's coordinates and `ROW_METRICS`.
+    Every cell uses the same evaluation key (common random numbers across cells)."""
+    import lfjax.evaluate  # noqa: F401  (registers the module)
+
+    ev = sys.modules["lfjax.evaluate"]
+    rows = []
+    for name, policy in policies.items():
+        base = base_env_config(policy)
+        for n in num_followers:
+            for topology in topologies:
+                for mode in success_modes:
+                    cfg = dataclasses.replace(base, num_followers=int(n), follower_topology=topology,
+                                              success_mode=mode)
+                    for geometry in geometries:
+                        for loss in packet_losses:
+                            dist = channel_distribution(geometry, float(loss), tau_delay=cfg.tau_delay)
+                            m = ev.evaluate(policy, dist, num_episodes=num_episodes, key=key, env_config=cfg)
+                            row = {"policy": name, "geometry": geometry, "num_followers": int(n),
+                                   "packet_loss": float(loss), "topology": topology, "success_mode": mode}
+                            row.update({k: m[k] for k in ROW_METRICS})
+                            rows.append(row)
+                            if progress is not None:
+                                progress(row)
+    return rows
