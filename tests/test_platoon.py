@@ -270,3 +270,30 @@ def test_extended_observation_describes_the_last_follower(n):
     np.testing.assert_allclose(obs[:, lay.index("cos_beta_last")], np.cos(bearing), atol=1e-5)
     clear = np.asarray(traj.info["follower_clearances"])[:, -1]
     np.testing.assert_allclose(obs[:, lay.index("last_follower_clearance")], np.minimum(clear / 3.0, 1.0), rtol=1e-6)
+
+
+def test_channel_step_delivers_the_newest_arrived_message():
+    """By hand: message s carries pose s; late and simultaneous arrivals (L = 5)."""
+    # send step → delay. Arrivals: 1 → 5 (late, older than the one held then: ignored), 2 → 3, 6 and 7 → 8
+    # together (the newer wins), 8 → 8 (no delay), 3, 4, 5 → 7, 8, 9 (older than 8's by then).
+    delays = {1: 4, 2: 1, 3: 4, 4: 4, 5: 4, 6: 2, 7: 1, 8: 0, 9: 4}
+    want = {1: 0, 2: 0, 3: 2, 4: 2, 5: 2, 6: 2, 7: 3, 8: 8, 9: 8}  # step → send step of the message held
+    buf, head = fol.init_delay_buffer(jnp.zeros(3), 4)
+    buf, arrival = buf[None], jnp.zeros((1, 5), jnp.int32)
+    received, received_step = jnp.zeros((1, 3)), jnp.zeros((1,), jnp.int32)
+    for t in range(1, 10):
+        d = jnp.asarray([delays.get(t, 4)], jnp.int32)
+        buf, head, arrival, received, received_step = fol.channel_step(
+            buf, head, arrival, received, received_step, jnp.full((1, 3), float(t)), jnp.int32(t), d,
+            jnp.zeros((1,), bool))
+        assert int(received_step[0]) == want[t], t
+        assert float(received[0, 0]) == want[t], t  # the pose that came with it
+
+
+def test_a_follower_touching_the_leader_is_named():
+    def edit(s):  # follower 1 right behind the leader
+        return s.replace(follower=s.follower.at[0, :2].set(s.leader[:2] - jnp.asarray([0.0, 0.3])))
+
+    s = _step_from(EnvConfig(num_followers=3), edit)
+    assert int(s.info["outcome"]) == CODE["collision_robots"] and int(s.info["collided_follower"]) == 0
+    np.testing.assert_array_equal(np.asarray(s.info["follower_collided"]), [True, False, False])
