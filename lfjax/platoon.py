@@ -1,4 +1,4 @@
-"""Platoon evaluation grids (world.md §16): one policy over N followers × channel × topology × success mode.
+"""Platoon evaluation grids (world.md §17): one policy over N followers × channel × topology × success mode.
 
     rows = platoon_grid({"waypoint": WaypointController()}, geometries=("hard",), num_followers=(1, 3),
                         packet_losses=(0.0, 0.1), num_episodes=100)

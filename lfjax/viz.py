@@ -55,7 +55,7 @@ class Trajectory:
 
     leader: np.ndarray  # [T+1, 3] (x, y, θ)
     followers: np.ndarray  # [T+1, N, 3]
-    targets: np.ndarray  # [T+1, N, 2] each follower's virtual target on the step into this state (world.md §16)
+    targets: np.ndarray  # [T+1, N, 2] each follower's virtual target on the step into this state (world.md §17)
     ranges: np.ndarray  # [T+1, num_beams] LiDAR ranges in metres
     lidar_min: np.ndarray  # [T+1]
     follower_clearance: np.ndarray  # [T+1] follower centre to the nearest wall

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Evaluate policies on platoons (world.md §16): N followers × packet loss × topology × success mode, on Hard
+"""Evaluate policies on platoons (world.md §17): N followers × packet loss × topology × success mode, on Hard
 and fresh generalization geometries; write one JSON row per cell (with the command and git commit).
 
     python scripts/platoon_eval.py --policy waypoint --policy results/runs/full/seed0 --episodes 200 \\

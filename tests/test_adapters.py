@@ -218,7 +218,7 @@ def test_brax_auto_reset_replays_the_first_state():
     np.testing.assert_allclose(float(s.pipeline_state.params.gap_x[i]), float(s0.pipeline_state.params.gap_x[i]))
 
 
-# ---------------------------------------------------------------- platoons (world.md §16)
+# ---------------------------------------------------------------- platoons (world.md §17)
 def test_gymnasium_passes_platoon_fields_through():
     env = gym.make(ENV_ID, frame_stack=1, num_followers=3, follower_obs="first_and_last",
                    success_mode="platoon", render_mode="rgb_array").unwrapped

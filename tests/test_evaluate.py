@@ -86,3 +86,25 @@ def test_formation_metrics_by_hand():
     np.testing.assert_allclose(m["string_gain"], [np.sqrt(10 / 40)])
     assert m["string_gain_max"] == m["string_gain"][0]
     assert m["follower_collision_rate"] == [0.0, 0.5]
+
+
+def test_evaluate_many_equals_one_evaluation_per_policy():
+    """Several seeds in one vmapped program give each seed's own `evaluate` result (with faults, too)."""
+    from lfjax.evaluate import evaluate_many
+
+    pols = [lfjax.load_policy(f"results/runs/pqn/seed{k}") for k in (0, 4)]
+    pols.append(Policy(params=jax.tree_util.tree_map(lambda x: x * 0 + 0.01, pols[0].params), network=pols[0].network,
+                       frame_stack=3, env_config=pols[0].env_config))  # a constant policy
+    for faults in (None, {"latency": 2}):
+        many = evaluate_many(pols, "easy", 24, key=jax.random.PRNGKey(5), faults=faults)
+        one = [lfjax.evaluate(p, "easy", 24, key=jax.random.PRNGKey(5), faults=faults) for p in pols]
+        for m, o in zip(many, one):  # outcomes and steps exactly; distances to float32 noise (other fusion)
+            approx = {"final_distance_mean", "final_distance_std", "return_mean"}
+            lists = {"spacing_rmse", "spacing_max", "string_gain"}  # per follower, float32 noise as well
+            exact = approx | lists | {"string_gain_max"}
+            assert {k: v for k, v in m.items() if k not in exact} == {k: v for k, v in o.items() if k not in exact}
+            assert all(abs(m[k] - o[k]) < 1e-5 for k in approx)
+            assert all(np.allclose(m[k], o[k], atol=1e-5) for k in lists if m[k])
+    assert many[0] != many[1]  # seed 4 fails Easy; seed 0 does not
+    with np.testing.assert_raises_regex(ValueError, "one architecture"):
+        evaluate_many([pols[0], _policy(0)], "hard", 4)

@@ -1,4 +1,4 @@
-"""Platoons (world.md §16): N followers, topologies, the channel, start poses, collisions, platoon success,
+"""Platoons (world.md §17): N followers, topologies, the channel, start poses, collisions, platoon success,
 the observation layout. The N = 1 env is checked bit for bit against golden trajectories of the env before
 followers became a chain (tests/data/golden_env_n1.npz, scripts/record_golden_env.py)."""
 

@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from lfjax.env import faults as flt
 from lfjax.env import follower as fol
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, action_table
@@ -32,7 +33,7 @@ RUNNING, SUCCESS, COLLISION_LEADER, COLLISION_FOLLOWER, COLLISION_ROBOTS, TIMEOU
 OUTCOMES = ("running", "success", "collision_leader", "collision_follower", "collision_robots", "timeout")
 OBS_DIM = 15  # head entries of the default layout; + num_beams LiDAR readings = 36 with the default 21 beams
 MAX_FOLLOWERS = 8
-START_WALL_MARGIN = 0.5  # m, a folded start chain turns this far from the side wall (world.md §16)
+START_WALL_MARGIN = 0.5  # m, a folded start chain turns this far from the side wall (world.md §17)
 TRAIL_SPACING = 0.25  # × d_des, breadcrumb spacing of the leader topology's received path
 LEADER_V_MAX, LEADER_OMEGA_MAX = 0.5, 1.0  # the action tables' maxima (world.md §5), used by the autopilot
 TOPOLOGIES = ("leader", "predecessor")
@@ -123,11 +124,12 @@ class EnvConfig:
     obs_pos_scale: float = 8.0  # target errors and distance are divided by this (the world size)
     obs_dlf_scale: float = 2.0  # leader–follower distance is divided by this
     reward: RewardConfig = dataclasses.field(default_factory=RewardConfig)
-    # Platoons (world.md §16)
+    # Platoons (world.md §17)
     num_followers: int = 1  # N followers in a chain behind the leader
     follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
+    faults: flt.FaultConfig = dataclasses.field(default_factory=flt.FaultConfig)  # world.md §16; off by default
 
     def __post_init__(self) -> None:
         self.validate()
@@ -184,6 +186,8 @@ class EnvConfig:
         if not isinstance(self.reward, RewardConfig):
             raise ValueError(f"EnvConfig.reward must be a RewardConfig, got {type(self.reward).__name__}")
         self.reward.validate()
+        if not isinstance(self.faults, flt.FaultConfig):
+            raise ValueError(f"EnvConfig.faults must be a FaultConfig, got {type(self.faults).__name__}")
 
 
 @struct.dataclass
@@ -201,6 +205,9 @@ class EnvState:
     door_passed: jax.Array  # [] bool
     d_geo: jax.Array  # [] distance to the goal through the remaining milestones
     step_count: jax.Array  # [] int32
+    faults: flt.FaultParams  # this episode's fault levels (all zero unless EnvConfig.faults is enabled)
+    commands: jax.Array  # [4, 2] the leader's last commands, newest first (the latency buffer)
+    drift: jax.Array  # [3] the odometry estimate's error (dx, dy, dθ)
     obs: jax.Array  # [obs_dim]
     reward: jax.Array  # []
     terminated: jax.Array  # [] bool (success or collision)
@@ -214,7 +221,7 @@ class EnvState:
 
 
 def start_chain(cfg: EnvConfig, leader: jax.Array) -> jax.Array:
-    """The followers' start poses [N, 3] behind the leader pose [3] (world.md §16).
+    """The followers' start poses [N, 3] behind the leader pose [3] (world.md §17).
 
     Follower 1 sits d_des behind the leader along its heading (world.md §2). Two in a straight line do not
     fit below the inner wall, so the chain folds: from follower 1 it runs along the row y = y_1 towards the
@@ -300,7 +307,7 @@ def _observe(
     door_passed: jax.Array,
     follower_clear: jax.Array,
 ) -> jax.Array:
-    """The single-frame observation → [obs_layout.dim] (world.md §7, §16; every distance over a fixed
+    """The single-frame observation → [obs_layout.dim] (world.md §7, §17; every distance over a fixed
     scale). followers [N, 3], follower_clear [N]: follower 1 always, follower N with "first_and_last"."""
     c, s = jnp.cos(leader[2]), jnp.sin(leader[2])
     e_x, e_y, dist = _in_leader_frame(c, s, target - leader[:2])  # target bearing ψ = atan2(e_y, e_x)
@@ -386,9 +393,13 @@ class LeaderFollowerEnv:
         """The points [N, 2] the followers chased on the last step (at reset: their start positions)."""
         return self._targets(state.received, state.trail)
 
+    def _observed_scan(self, key: jax.Array, leader: jax.Array, segments: jax.Array, f: flt.FaultParams) -> jax.Array:
+        """What the faulty LiDAR reports: a scan at heading θ + scan_offset, with noise and dropout → [N]."""
+        return flt.corrupt_scan(key, self._scan(leader.at[2].add(f.scan_offset), segments), f, self.config.max_range)
+
     def reset(self, key: jax.Array, params: geo.EnvParams) -> EnvState:
-        """Start an episode at the pose in `params` (the key is unused: jitter comes from the geometry sampler)."""
-        del key
+        """Start an episode at the pose in `params` (the start jitter comes from the geometry sampler; the key
+        only drives the fault model, when it is enabled)."""
         cfg = self.config
         n, length = cfg.num_followers, cfg.tau_delay + 1
         params = geo.as_arrays(params)
@@ -412,7 +423,13 @@ class LeaderFollowerEnv:
         false = jnp.zeros((), bool)
         target, d_geo = _target_and_dgeo(cfg, leader[:2], params, false, false)
         prev_action = jnp.zeros((2,), jnp.float32)
-        obs = _observe(cfg, leader, follower, target, ranges, prev_action, false, false, f_clear)
+        faults, obs_ranges = params.faults, ranges
+        if cfg.faults.enabled:
+            k_levels, k_scan = jax.random.split(jax.random.fold_in(key, 1))  # fold_in: the sampler uses `key`
+            if cfg.faults.randomise:
+                faults = flt.sample_levels(k_levels, faults)
+            obs_ranges = self._observed_scan(k_scan, leader, segments, faults)
+        obs = _observe(cfg, leader, follower, target, obs_ranges, prev_action, false, false, f_clear)
         info = {k: jnp.zeros((), jnp.float32) for k in REWARD_TERMS}
         info.update(
             outcome=jnp.zeros((), jnp.int32),
@@ -427,23 +444,30 @@ class LeaderFollowerEnv:
         return EnvState(
             leader=leader, follower=follower, delay_buffer=buffer, delay_head=head, follower_errors=errors,
             prev_action=prev_action, gap_passed=false, door_passed=false, d_geo=d_geo,
-            step_count=jnp.zeros((), jnp.int32), obs=obs, reward=jnp.zeros((), jnp.float32),
+            step_count=jnp.zeros((), jnp.int32), faults=faults, commands=flt.init_commands(),
+            drift=jnp.zeros((3,), jnp.float32), obs=obs, reward=jnp.zeros((), jnp.float32),
             terminated=false, truncated=false, info=info, delay_arrival=arrival, received=sent,
             received_step=received_step, trail=trail, leader_arrived=false,
         )
 
     def step(self, key: jax.Array, state: EnvState, action: jax.Array, params: geo.EnvParams) -> EnvState:
         """Advance one dt. `action` is an index into the action table (clipped into range). `key` draws the
-        channel's delays and losses (unused in effect under the default fixed, lossless channel)."""
+        channel's delays and losses (in effect unused under the default fixed, lossless channel) and drives
+        the fault model, when it is enabled."""
         cfg = self.config
         n = cfg.num_followers
         params = geo.as_arrays(params)
         a = jnp.clip(jnp.asarray(action, jnp.int32), 0, self.num_actions - 1)
-        v, omega = self.actions[a, 0], self.actions[a, 1]
+        v, omega = self.actions[a, 0], self.actions[a, 1]  # the command; the wheels may execute another
         if cfg.success_mode == "platoon":  # once at the goal the leader drives on, turning towards +x
             auto_omega = jnp.clip(-2.0 * wrap_angle(state.leader[2]), -LEADER_OMEGA_MAX, LEADER_OMEGA_MAX)
             v = jnp.where(state.leader_arrived, LEADER_V_MAX, v)
             omega = jnp.where(state.leader_arrived, auto_omega, omega)
+        commands, drift, v_exec, omega_exec = state.commands, state.drift, v, omega
+        if cfg.faults.enabled:
+            k_act, k_scan, k_drift = jax.random.split(jax.random.fold_in(key, 2), 3)
+            commands, v_exec, omega_exec = flt.actuate(k_act, state.commands, v, omega, state.faults)
+            drift = flt.drift_step(k_drift, state.drift, state.faults)
 
         # Followers: every link sends its robot's pose of s_{t−1}; each follower runs eq. 4 on the newest
         # message it has received (Convention 1: all robots move from s_{t−1}).
@@ -460,7 +484,7 @@ class LeaderFollowerEnv:
         pd = lambda e, e_prev: fol.pd_command(e, e_prev, cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp, cfg.k_wd,  # noqa: E731
                                               cfg.follower_v_max, cfg.follower_omega_max)
         v_f, omega_f = jax.vmap(pd)(errors, state.follower_errors)  # [N], [N]
-        leader = unicycle_step(state.leader, v, omega, cfg.dt)
+        leader = unicycle_step(state.leader, v_exec, omega_exec, cfg.dt)
         follower = jax.vmap(unicycle_step, in_axes=(0, 0, 0, None))(state.follower, v_f, omega_f, cfg.dt)
 
         segments = geo.wall_segments(params)
@@ -533,7 +557,10 @@ class LeaderFollowerEnv:
             for k in ("r_prog", "r_orient", "r_vel", "r_check", "r_smooth", "r_lidar"):
                 terms[k] = jnp.where(state.leader_arrived, 0.0, terms[k])
         prev_action = jnp.stack([v, omega])
-        obs = _observe(cfg, leader, follower, target, ranges, prev_action, gap_passed, door_passed, f_clear)
+        obs_pose, obs_ranges = leader, ranges  # what the policy sees: the truth unless faults are enabled
+        if cfg.faults.enabled:
+            obs_pose, obs_ranges = leader + drift, self._observed_scan(k_scan, leader, segments, state.faults)
+        obs = _observe(cfg, obs_pose, follower, target, obs_ranges, prev_action, gap_passed, door_passed, f_clear)
         info = {k: terms[k].astype(jnp.float32) for k in REWARD_TERMS}
         gap_to_target = targets - follower[:, :2]  # [N, 2]
         info.update(outcome=outcome, lidar_min=lidar_min, follower_clearance=f_clear[0], goal_distance=goal_distance,
@@ -543,7 +570,8 @@ class LeaderFollowerEnv:
         return EnvState(
             leader=leader, follower=follower, delay_buffer=buffer, delay_head=head, follower_errors=errors,
             prev_action=prev_action, gap_passed=gap_passed, door_passed=door_passed, d_geo=d_geo,
-            step_count=step_count, obs=obs, reward=total_reward(terms), terminated=terminated,
+            step_count=step_count, faults=state.faults, commands=commands, drift=drift, obs=obs,
+            reward=total_reward(terms), terminated=terminated,
             truncated=truncated, info=info, delay_arrival=arrival, received=received,
             received_step=received_step, trail=trail,
             leader_arrived=state.leader_arrived | (at_goal & (cfg.success_mode == "platoon")),

@@ -56,7 +56,7 @@ def pd_command(
 
 
 # ------------------------------------------------------------------------------------------------------
-# Platoons (world.md §16): a lossy, jittered channel per link, and path-following for the leader topology.
+# Platoons (world.md §17): a lossy, jittered channel per link, and path-following for the leader topology.
 
 CHANNEL_STREAM = 0x4C4E4B  # folded into the step key for the channel's draws (apart from anything else)
 NEVER = 2**30  # arrival step of a lost message

@@ -14,6 +14,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from lfjax.env.faults import FaultParams
+
 WORLD_SIZE = 8.0  # m, the square workspace
 GOAL_OFFSET = 0.6  # m, the goal lies this far outside the door: (8.6, door_y)
 NUM_SEGMENTS = 7
@@ -42,11 +44,12 @@ class EnvParams:
     start_x: jax.Array | float = 2.0
     start_y: jax.Array | float = 1.7
     start_theta: jax.Array | float = math.pi / 2
-    # The channel of every leader/predecessor → follower link (world.md §16): each message's delay in steps is
+    # The channel of every leader/predecessor → follower link (world.md §17): each message's delay in steps is
     # uniform in [delay_min, delay_max] (int32, ≤ EnvConfig.tau_delay), each is lost with `packet_loss`.
     delay_min: jax.Array | int = 4
     delay_max: jax.Array | int = 4
     packet_loss: jax.Array | float = 0.0
+    faults: FaultParams = struct.field(default_factory=FaultParams)  # sensor/actuation faults (world.md §16)
 
 
 INT_FIELDS = ("delay_min", "delay_max")  # EnvParams leaves that stay int32 (everything else is float32)
@@ -67,7 +70,7 @@ def validate_params(params: EnvParams, max_range: float = 3.0, tau_delay: int = 
     for leaf in jax.tree_util.tree_leaves(params):
         if isinstance(leaf, jax.core.Tracer):
             raise ValueError("validate_params needs concrete values, not traced ones")
-    arrays = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in params.__dict__.items()}
+    arrays = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in params.__dict__.items() if k != "faults"}
     n = max(a.shape[0] for a in arrays.values())
     for i in range(n):
         p = {k: float(a[i] if a.shape[0] > 1 else a[0]) for k, a in arrays.items()}
@@ -212,7 +215,7 @@ CHANNEL_SAMPLE_STREAM = 0x43484E4C  # folded into an episode's key for its chann
 
 @struct.dataclass
 class ChannelDistribution:
-    """Per-episode channel ranges (world.md §16), each an inclusive (lo, hi) pair: delay_min uniform over the
+    """Per-episode channel ranges (world.md §17), each an inclusive (lo, hi) pair: delay_min uniform over the
     ints of `delay_min`, delay_max = max(delay_min, a uniform int of `delay_max`), packet_loss uniform in
     `packet_loss`."""
 

@@ -73,7 +73,7 @@ class BraxLeaderFollower(brax_base.Env):
         **env_fields,
     ):
         """`env_fields` override `EnvConfig` fields (num_followers, follower_topology, success_mode,
-        follower_obs, …; world.md §16), so `brax.envs.get_environment(name, num_followers=3)` works."""
+        follower_obs, …; world.md §17), so `brax.envs.get_environment(name, num_followers=3)` works."""
         config = dataclasses.replace(config if config is not None else EnvConfig(), **env_fields)
         if not time_limit:
             config = dataclasses.replace(config, max_steps=NO_TIME_LIMIT)

@@ -9,7 +9,7 @@ or, through the registry (importing this module registers the id):
     gymnasium.make("lfjax.env.adapters.gymnasium_env:lfjax/LeaderFollower-v0", geometry="generalization")
 
 - extra keyword arguments override `EnvConfig` fields (`num_followers`, `follower_topology`, `success_mode`,
-  `follower_obs`, …; world.md §16); the channel's randomness comes from a key stream seeded at reset.
+  `follower_obs`, …; world.md §17); the channel's randomness comes from a key stream seeded at reset.
 - action space `Discrete(40)` (indices into the action table); observation space a float32 `Box` of
   obs_dim (36 by default; 40 with follower_obs="first_and_last") · frame_stack (newest frame first, world.md §7) with finite bounds: LiDAR, flags, sin/cos and the previous
   command in their natural ranges, distances within what max_steps of travel can reach.
