@@ -168,8 +168,8 @@ def rollout(env: LeaderFollowerEnv, policy: Any, params: geo.EnvParams, key: jax
 
 
 def param_floats(params: geo.EnvParams) -> dict[str, float]:
-    """An unbatched `EnvParams` as plain floats."""
-    return {k: float(np.asarray(v)) for k, v in dataclasses.asdict(params).items()}
+    """An unbatched `EnvParams`'s scalar fields as plain floats (the nested fault levels left out)."""
+    return {k: float(np.asarray(v)) for k, v in params.__dict__.items() if k != "faults"}
 
 
 def world_segments(params: geo.EnvParams) -> np.ndarray:
