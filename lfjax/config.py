@@ -16,6 +16,7 @@ import yaml
 
 from lfjax.env.curriculum import CurriculumConfig
 from lfjax.env.env import EnvConfig
+from lfjax.env.geometry import ChannelDistribution
 from lfjax.env.reward import RewardConfig
 
 
@@ -80,6 +81,23 @@ ALGORITHMS = ("dqn", "pqn")
 
 
 @dataclasses.dataclass(frozen=True)
+class ChannelConfig:
+    """Per-episode randomisation of the follower links' channel in training (world.md §17); off by default."""
+
+    randomise: bool = False  # draw every training episode's channel from the ranges below
+    delay_min: tuple[int, int] = (4, 4)  # inclusive range of an episode's delay_min, steps (≤ env.tau_delay)
+    delay_max: tuple[int, int] = (4, 4)  # an episode's delay_max = max(delay_min, a draw from this range)
+    packet_loss: tuple[float, float] = (0.0, 0.0)  # inclusive range of an episode's packet-loss probability
+
+    def distribution(self, tau_delay: int) -> ChannelDistribution | None:
+        """The sampler, or None when off (the sampler then computes exactly what it did before)."""
+        if not self.randomise:
+            return None
+        return ChannelDistribution.make(tuple(self.delay_min), tuple(self.delay_max), tuple(self.packet_loss),
+                                        tau_delay=tau_delay)
+
+
+@dataclasses.dataclass(frozen=True)
 class TrainConfig:
     algorithm: str = "dqn"  # "dqn": lfjax.train (the paper's learner); "pqn": lfjax.agent.pqn
     pqn: PQNConfig = dataclasses.field(default_factory=PQNConfig)  # used when algorithm is "pqn"
@@ -88,6 +106,7 @@ class TrainConfig:
     agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)
     replay: ReplayConfig = dataclasses.field(default_factory=ReplayConfig)
     exploration: ExplorationConfig = dataclasses.field(default_factory=ExplorationConfig)
+    channel: ChannelConfig = dataclasses.field(default_factory=ChannelConfig)  # training channel randomisation
     name: str = "full"
     frame_stack: int = 3
     num_envs: int = 12
@@ -161,6 +180,13 @@ def validate(cfg: TrainConfig) -> None:
     if cfg.algorithm not in ALGORITHMS:
         _fail("algorithm", f"one of {list(ALGORITHMS)}", cfg.algorithm)
     _validate_pqn(cfg)
+    if not isinstance(cfg.channel.randomise, bool):
+        _fail("channel.randomise", "a bool", cfg.channel.randomise)
+    c = cfg.channel
+    try:  # the ranges are checked even when off, so a config never carries an invalid one
+        ChannelDistribution.make(tuple(c.delay_min), tuple(c.delay_max), tuple(c.packet_loss), cfg.env.tau_delay)
+    except (ValueError, TypeError) as err:
+        raise ValueError(f"channel: {err}") from None
 
 
 def _validate_pqn(cfg: TrainConfig) -> None:
@@ -277,5 +303,5 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
     return out
 
 
-__all__ = ["AgentConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
+__all__ = ["AgentConfig", "ChannelConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
            "RewardConfig", "TrainConfig", "config_diff", "from_dict", "load_config", "to_dict"]

@@ -82,7 +82,8 @@ class Learner:
         return linear_schedule(r.beta_start, r.beta_end, self.config.episodes, episodes)
 
     def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        return cur.distribution(self.config.curriculum, episodes, self.config.env.faults.params())
+        c = self.config
+        return cur.distribution(c.curriculum, episodes, c.env.faults.params(), c.channel.distribution(c.env.tau_delay))
 
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> Carry:

@@ -131,3 +131,21 @@ def test_paper_yaml_matches_world_md_field_by_field():
         assert field in flat, field
         got = flat[field]
         assert got == want or (isinstance(want, float) and abs(got - want) < 1e-12), (field, got, want)
+
+
+def test_channel_section_reaches_the_training_distribution():
+    """`channel:` (world.md §17) is validated at load time and feeds both learners' episode sampler."""
+    import jax
+
+    from lfjax.learner import make_learner
+
+    with pytest.raises(ValueError, match=r"channel: ChannelDistribution\.packet_loss"):
+        load_config("configs/pqn_platoon.yaml", {"channel": {"packet_loss": [0.0, 1.5]}})
+    with pytest.raises(ValueError, match=r"channel: ChannelDistribution\.delay_max"):
+        load_config("configs/smoke.yaml", {"channel": {"delay_max": [4, 9]}})
+    for path in ("configs/pqn_platoon.yaml", "configs/smoke.yaml"):
+        cfg = load_config(path, {"channel": {"randomise": True, "packet_loss": [0.2, 0.2]}})
+        dist = make_learner(cfg).distribution(jax.numpy.zeros((), jax.numpy.int32))
+        assert float(dist.sample(jax.random.PRNGKey(0)).packet_loss) == pytest.approx(0.2)
+    off = make_learner(load_config("configs/smoke.yaml")).distribution(jax.numpy.zeros((), jax.numpy.int32))
+    assert off.channel is None

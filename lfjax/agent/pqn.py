@@ -131,7 +131,8 @@ class PQNLearner:
         return linear_schedule(p.eps_start, p.eps_end, p.eps_decay_fraction * self.budget_env_steps, env_steps)
 
     def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        return cur.distribution(self.config.curriculum, episodes, self.config.env.faults.params())
+        c = self.config
+        return cur.distribution(c.curriculum, episodes, c.env.faults.params(), c.channel.distribution(c.env.tau_delay))
 
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> PQNCarry:

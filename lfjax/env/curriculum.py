@@ -91,12 +91,13 @@ def sample_episode_params(key: jax.Array, st: CurriculumStage) -> geo.EnvParams:
     return geo.sample_geometry(key, stage_base(st), st.strength)
 
 
-def distribution(cfg: CurriculumConfig, episode: jax.Array, faults: FaultParams | None = None
-                 ) -> geo.GeometryDistribution:
+def distribution(cfg: CurriculumConfig, episode: jax.Array, faults: FaultParams | None = None,
+                 channel: geo.ChannelDistribution | None = None) -> geo.GeometryDistribution:
     """Where the next training episode's geometry comes from at global episode count `episode`; `faults` are
-    the training fault levels (world.md §16; ignored unless the env config enables the fault model)."""
+    the training fault levels (world.md §16; ignored unless the env config enables the fault model) and
+    `channel` the per-episode channel sampler (world.md §17; None: the default channel)."""
     st = stage(cfg, episode)
     base = stage_base(st)
     if faults is not None:
         base = base.replace(faults=faults)
-    return geo.GeometryDistribution(base, st.strength)
+    return geo.GeometryDistribution(base, st.strength, channel)

@@ -1,0 +1,15 @@
+# The platoon-aware leader (issue 18 item 5): configs/pqn.yaml with three followers, the observation extended by
+# the last follower (follower_obs: first_and_last, 40 per frame), success only when every robot has passed the
+# door (success_mode: platoon), and each follower link's channel drawn afresh per episode: delays uniform in
+# [delay_min, delay_max] with delay_min in 2..4 and delay_max in 4..4, packet loss uniform in [0, 0.3].
+inherit: pqn.yaml
+name: pqn_platoon
+env:
+  num_followers: 3
+  follower_obs: first_and_last
+  success_mode: platoon
+channel:
+  randomise: true
+  delay_min: [2, 4]
+  delay_max: [4, 4]
+  packet_loss: [0.0, 0.3]
