@@ -337,7 +337,8 @@ def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config
                fontsize: float = 7.0) -> dict[str, Any]:
     """Leader (L) and followers (F, or F1 … FN) at step `t` of `traj`, the LiDAR rays, the d_coll arc and
     the virtual targets; `d_des` adds a dimension line between the leader and follower 1. Returns the artists
-    (for animations; "follower" is follower 1, "follower2" … the others, "target" follower 1's target)."""
+    (for animations; "follower" is follower 1, "follower2" … the others, "target" follower 1's target,
+    "target2" … the others')."""
     out: dict[str, Any] = {}
     lp, fp = traj.leader[t], traj.follower[t]
     if lidar:
@@ -354,7 +355,8 @@ def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config
         (out["target"],) = ax.plot(*traj.target[t], marker="x", ms=6, mew=1.6, color=COLORS["target"], zorder=12,
                                    ls="none", label="follower's virtual target")
         for k in range(1, n):
-            ax.plot(*traj.targets[t, k], marker="x", ms=6, mew=1.6, color=COLORS["target"], zorder=12, ls="none")
+            (out[f"target{k + 1}"],) = ax.plot(*traj.targets[t, k], marker="x", ms=6, mew=1.6, color=COLORS["target"],
+                                               zorder=12, ls="none")
     if d_des:
         # Right of the robots (the labels are on their left), a dimension line L ↔ F.
         nx, ny = math.sin(lp[2]), -math.cos(lp[2])

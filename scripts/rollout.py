@@ -34,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fps", type=float, default=10.0)
     ap.add_argument("--dpi", type=int, default=80)
     ap.add_argument("--hold", type=float, default=1.5, help="seconds to hold the last frame")
+    ap.add_argument("--followers", type=int, default=1, help="number of followers (world.md §17)")
+    ap.add_argument("--topology", default="predecessor", choices=("predecessor", "leader"))
+    ap.add_argument("--success-mode", default="leader", choices=("leader", "platoon"))
     args = ap.parse_args(argv)
     if args.every < 1:
         ap.error(f"--every must be an int in [1, inf), got {args.every}")
@@ -51,7 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     from lfjax.viz import COLORS, draw_scene, draw_world, make_rollout, param_floats
 
     t0 = time.perf_counter()
-    config = EnvConfig()
+    config = EnvConfig(num_followers=args.followers, follower_topology=args.topology,
+                       success_mode=args.success_mode)
     params = episode_distribution(args.geometry).sample(jax.random.PRNGKey(args.seed))
     traj = make_rollout(LeaderFollowerEnv(config), WaypointController())(params)
     t_sim = time.perf_counter() - t0
@@ -62,17 +66,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"outcome: {traj.outcome} after {traj.steps} steps ({traj.time:.1f} s simulated), "
           f"min LiDAR {traj.lidar_min[1:].min():.3f} m, min follower-wall clearance "
           f"{traj.follower_clearance.min():.3f} m, min leader-follower distance "
-          f"{np.hypot(*(traj.leader[:, :2] - traj.follower[:, :2]).T).min():.3f} m, "
+          f"{np.hypot(*(traj.leader[:, :2] - traj.follower[:, :2]).T).min():.3f} m (follower 1), "
           f"final goal distance {traj.final_goal_distance:.3f} m")
 
     fig, ax = plt.subplots(figsize=(4.6, 4.3))
     draw_world(ax, params, fontsize=6.5, ticks=False)
     (trail_l,) = ax.plot([], [], ls=(0, (4, 2)), lw=1.2, color=COLORS["leader"], zorder=4)
-    (trail_f,) = ax.plot([], [], ls=(0, (1, 1.5)), lw=1.2, color=COLORS["follower"], zorder=4)
+    n = traj.followers.shape[1]
+    trails_f = [ax.plot([], [], ls=(0, (1, 1.5)), lw=1.2, color=COLORS["follower"], zorder=4)[0] for _ in range(n)]
     art = draw_scene(ax, traj, 0, params, config, d_coll=False, fontsize=6.5)
     clock = ax.text(0.25, 7.75, "", fontsize=7, va="top", ha="left", family="monospace", zorder=12,
                     bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.8", "alpha": 0.9})
-    ax.set_title(f"Waypoint controller, {args.geometry} geometry (seed {args.seed})", fontsize=8)
+    platoon = f", {n} followers ({args.topology})" if n > 1 else " geometry"
+    ax.set_title(f"Waypoint controller, {args.geometry}{platoon} (seed {args.seed})", fontsize=8)
     fig.tight_layout(pad=0.3)
 
     frames = list(range(0, traj.steps + 1, args.every))
@@ -82,13 +88,18 @@ def main(argv: list[str] | None = None) -> int:
 
     def draw(t: int) -> list:
         trail_l.set_data(traj.leader[: t + 1, 0], traj.leader[: t + 1, 1])
-        trail_f.set_data(traj.follower[: t + 1, 0], traj.follower[: t + 1, 1])
+        for k, trail in enumerate(trails_f):
+            trail.set_data(traj.followers[: t + 1, k, 0], traj.followers[: t + 1, k, 1])
         artists = art["leader"].update(traj.leader[t]) + art["follower"].update(traj.follower[t])
+        for k in range(1, n):
+            artists += art[f"follower{k + 1}"].update(traj.followers[t, k])
+            art[f"target{k + 1}"].set_data([traj.targets[t, k, 0]], [traj.targets[t, k, 1]])
+            artists.append(art[f"target{k + 1}"])
         artists += art["lidar"].update(traj.leader[t], traj.ranges[t])
         art["target"].set_data([traj.target[t, 0]], [traj.target[t, 1]])
         status = traj.outcome.replace("_", " ") if t == traj.steps else "running"
         clock.set_text(f"t = {t * traj.dt:4.1f} s  step {t:3d}\nmin LiDAR {traj.lidar_min[t]:.2f} m\n{status}")
-        return [*artists, trail_l, trail_f, art["target"], clock]
+        return [*artists, trail_l, *trails_f, art["target"], clock]
 
     out = Path(args.out) if args.out else ROOT / "docs" / "figures" / f"waypoint_{args.geometry}.gif"
     out.parent.mkdir(parents=True, exist_ok=True)
