@@ -5,6 +5,7 @@ and fresh generalization geometries; write one JSON row per cell (with the comma
     python scripts/platoon_eval.py --policy waypoint --policy results/runs/full/seed0 --episodes 200 \\
         --out results/platoon/grid.json
     python scripts/platoon_eval.py --policy waypoint --followers 1 2 --packet-loss 0 --episodes 4 --out /tmp/g.json
+    python scripts/platoon_eval.py render results/platoon/zero_shot.json --table T.md --figure F.png
 
 A --policy is `waypoint`, `apf`, `random`, a `policy.msgpack` file or a directory holding one (e.g.
 results/runs/<variant>/seed<k>). Defaults: the full grid N = 1..6 × loss {0, 0.1, 0.3} × both topologies ×
@@ -38,7 +39,71 @@ def _load(spec: str):
     return name, lfjax.load_policy(file)
 
 
+def table(rows: list[dict], geometry: str = "hard") -> str:
+    """Markdown: per policy, topology and N, success (leader mode / platoon mode) at each packet loss, and the
+    largest string gain (platoon mode, no loss; ≤ 1: string-stable)."""
+    losses = sorted({r["packet_loss"] for r in rows})
+    cell = {(r["policy"], r["topology"], r["num_followers"], r["success_mode"], r["packet_loss"]): r
+            for r in rows if r["geometry"] == geometry}
+    head = ("| policy | topology | N | " + " | ".join(f"success % loss {x:g}: leader / platoon" for x in losses)
+            + " | string gain max (platoon, loss 0) |")
+    out = [head, "|" + "---|" * (4 + len(losses))]
+    keys = sorted({k[:3] for k in cell}, key=lambda k: (list(dict.fromkeys(r["policy"] for r in rows)).index(k[0]), k[1], k[2]))
+    for pol, topo, n in keys:
+        succ = []
+        for x in losses:
+            lead, plat = cell.get((pol, topo, n, "leader", x)), cell.get((pol, topo, n, "platoon", x))
+            succ.append(" / ".join("–" if r is None else f"{100 * r['success_rate']:.0f}" for r in (lead, plat)))
+        g = cell.get((pol, topo, n, "platoon", losses[0]))
+        gain = "–" if g is None or g.get("string_gain_max") is None else f"{g['string_gain_max']:.2f}"
+        out.append(f"| {pol} | {topo} | {n} | " + " | ".join(succ) + f" | {gain} |")
+    return "\n".join(out) + "\n"
+
+
+def figure(rows: list[dict], path: Path, geometry: str = "hard") -> None:
+    """Platoon success and the largest string gain against N, per policy and topology (no packet loss)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.4))
+    sel = [r for r in rows if r["geometry"] == geometry and r["packet_loss"] == 0.0 and r["success_mode"] == "platoon"]
+    for i, pol in enumerate(dict.fromkeys(r["policy"] for r in sel)):
+        for topo, style in (("predecessor", "-"), ("leader", "--")):
+            pts = sorted((r["num_followers"], r) for r in sel if r["policy"] == pol and r["topology"] == topo)
+            if not pts:
+                continue
+            ns = [n for n, _ in pts]
+            a.plot(ns, [100 * r["success_rate"] for _, r in pts], style, marker="o", color=f"C{i}", label=f"{pol}, {topo}")
+            gains = [(n, r["string_gain_max"]) for n, r in pts if r.get("string_gain_max") is not None]
+            if gains:
+                b.plot(*zip(*gains), style, marker="o", color=f"C{i}")
+    a.set(xlabel="followers N", ylabel="platoon success, % (every robot out)", ylim=(-3, 103), title=f"{geometry}, no loss")
+    b.axhline(1.0, color="0.5", lw=0.8)
+    b.set(xlabel="followers N", ylabel="max string gain ‖e_i‖/‖e_{i−1}‖", title="≤ 1: string-stable")
+    a.legend(fontsize=6)
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+
+
 def main(argv: list[str] | None = None) -> int:
+    if argv is None:
+        argv = sys.argv[1:]
+    if argv and argv[0] == "render":  # platoon_eval.py render GRID.json --table T.md --figure F.png
+        rp = argparse.ArgumentParser(prog="platoon_eval.py render")
+        rp.add_argument("grid")
+        rp.add_argument("--table", required=True)
+        rp.add_argument("--figure", required=True)
+        ra = rp.parse_args(argv[1:])
+        rows = json.loads(Path(ra.grid).read_text())["rows"]
+        Path(ra.table).write_text(table(rows))
+        figure(rows, Path(ra.figure))
+        print(f"wrote {ra.table} and {ra.figure}")
+        return 0
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", action="append", required=True, help="waypoint | apf | random | path (repeatable)")
     ap.add_argument("--geometry", nargs="+", default=["hard", "generalization"])

@@ -170,3 +170,12 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
         assert len(row["spacing_rmse"]) == len(row["follower_collision_rate"]) == row["num_followers"]
     bad = _py("scripts/platoon_eval.py", "--policy", "oracle", "--out", str(out))
     assert bad.returncode == 2 and "oracle" in bad.stderr
+    md, png = tmp_path / "t.md", tmp_path / "f.png"
+    r = _py("scripts/platoon_eval.py", "render", str(out), "--table", str(md), "--figure", str(png))
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = md.read_text().splitlines()
+    assert len(lines) == 2 + 2 * 2 and png.stat().st_size > 0  # header + rule, policies × N (one topology)
+    w3 = next(ln for ln in lines if ln.startswith("| waypoint | predecessor | 3 |"))
+    cell = {(r["success_mode"], r["packet_loss"]): r for r in rows
+            if r["policy"] == "waypoint" and r["num_followers"] == 3 and r["geometry"] == "hard"}
+    assert f"{100 * cell[('leader', 0.3)]['success_rate']:.0f} / {100 * cell[('platoon', 0.3)]['success_rate']:.0f}" in w3
