@@ -8,7 +8,8 @@ of levels (world.md §16), on Hard and fresh geometries → JSON and a figure "s
     python scripts/robustness.py --merge a.json --merge b.json --out both.json --figure both.png
 
 Every point is `lfjax.evaluate(policy, geometry, episodes, key, faults={level: x})` for each seed (all seeds
-of a run in one vmapped program, `lfjax.evaluate.evaluate_many`), with the fixed evaluation key (the same episodes and start poses for every level, policy and seed); the level-0 point
+of a run in one vmapped program, `lfjax.evaluate.evaluate_many`), with the fixed evaluation key (the same
+episodes and start poses for every level, policy and seed); the level-0 point
 is the nominal world. All levels of a policy architecture share one compiled rollout (the levels are traced).
 """
 

@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
               "git_commit": git_commit(), "last_episodes": args.last_episodes, "episodes": args.episodes,
               "key": key, "wall_s": round(time.time() - t0, 1), **res}
     (run / "snapshots_eval.json").write_text(json.dumps(record, indent=1) + "\n")
-    print(f"row: " + ", ".join(f"{g} {100 * v:.1f}%" for g, v in res["row"].items()) + f"; wrote {run / 'snapshots_eval.json'}")
+    print("row: " + ", ".join(f"{g} {100 * v:.1f}%" for g, v in res["row"].items()) + f"; wrote {run / 'snapshots_eval.json'}")
     return 0
 
 

@@ -10,9 +10,9 @@ import pytest
 
 import lfjax
 from lfjax.baselines import WaypointController
+from lfjax.config import load_config
 from lfjax.env import EnvConfig, LeaderFollowerEnv, eval_params
 from lfjax.env import faults as flt
-from lfjax.config import load_config
 from lfjax.env.lidar import lidar_scan
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"

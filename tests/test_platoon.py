@@ -4,7 +4,6 @@ followers became a chain (tests/data/golden_env_n1.npz, scripts/record_golden_en
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 import pathlib
@@ -13,20 +12,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
-from lfjax.env import geometry as geo
 from lfjax.env import follower as fol
+from lfjax.env import geometry as geo
 from lfjax.env.env import OUTCOMES, EnvConfig, LeaderFollowerEnv, ObsLayout, start_chain
-from lfjax.env.lidar import clearance
 
 GOLDEN = pathlib.Path(__file__).parent / "data" / "golden_env_n1.npz"
 CODE = {name: i for i, name in enumerate(OUTCOMES)}
 KEY = jax.random.PRNGKey(0)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _jitted(cfg: EnvConfig):
     env = LeaderFollowerEnv(cfg)
     return env, jax.jit(env.reset), jax.jit(env.step)

@@ -348,8 +348,9 @@ except ImportError:
 
 def test_runtime_mirrors_the_observation_layout():
     """runtime/ is JAX-free, so it mirrors lfjax's `ObsLayout` as constants: they must agree."""
-    from lfjax.env.env import ObsLayout
     from lfjax_runtime import observation as rt_obs
+
+    from lfjax.env.env import ObsLayout
 
     layout = ObsLayout()
     assert rt_obs.HEAD_DIM == layout.head_dim

@@ -11,7 +11,8 @@ or, through the registry (importing this module registers the id):
 - extra keyword arguments override `EnvConfig` fields (`num_followers`, `follower_topology`, `success_mode`,
   `follower_obs`, …; world.md §17); the channel's randomness comes from a key stream seeded at reset.
 - action space `Discrete(40)` (indices into the action table); observation space a float32 `Box` of
-  obs_dim (36 by default; 40 with follower_obs="first_and_last") · frame_stack (newest frame first, world.md §7) with finite bounds: LiDAR, flags, sin/cos and the previous
+    obs_dim (36 by default; 40 with follower_obs="first_and_last") · frame_stack (newest frame first, world.md
+  §7) with finite bounds: LiDAR, flags, sin/cos and the previous
   command in their natural ranges, distances within what max_steps of travel can reach.
 - `reset(seed=...)` is deterministic: after `super().reset(seed=seed)` the JAX key is drawn from
   `self.np_random`, and the episode's geometry is sampled from the `GeometryDistribution` with it (default:
@@ -31,7 +32,6 @@ from typing import Any
 
 import gymnasium as gym
 import jax
-import jax.numpy as jnp
 import numpy as np
 from gymnasium import spaces
 
