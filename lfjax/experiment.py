@@ -158,9 +158,13 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
 def _log_line(metrics: dict, i: int, chunk: int, elapsed: float) -> str:
     row = {"chunk": chunk, "wall_s": round(elapsed, 2)}
     for k, v in metrics.items():
-        x = np.asarray(v)[i].item()
-        row[k] = x if isinstance(x, (bool, int)) else (round(x, 6) if math.isfinite(x) else str(x))
+        x = np.asarray(v)[i]
+        row[k] = [_json_number(y) for y in x.tolist()] if x.ndim else _json_number(x.item())  # [N] → a list
     return json.dumps(row)
+
+
+def _json_number(x: bool | int | float) -> bool | int | float | str:
+    return x if isinstance(x, (bool, int)) else (round(x, 6) if math.isfinite(x) else str(x))
 
 
 def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:

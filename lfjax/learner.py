@@ -10,7 +10,8 @@ Its carry is a pytree with, at least:
     env_state                     an `EpisodeStatsState` (episode count, success ring)
     env_steps, finished           [] int32 transitions collected; [] bool budget reached (then it stands still)
 and `chunk`'s metrics include `EPISODE_METRICS`, `live_steps`, `loss`, `q_abs_max`, `epsilon`, `phase`,
-`success_window`, `finished` and the learner's `budget_metric`.
+`success_window`, `finished`, the learner's `budget_metric` and `formation_log`'s `spacing_rmse` [N]
+(`string_gain_max` with N > 1).
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from lfjax.config import TrainConfig
 from lfjax.env import curriculum as cur
 from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
-from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, make_training_env
+from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
 
 
 @struct.dataclass
@@ -177,6 +177,7 @@ class Learner:
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
         out["grad_norm_max"] = jnp.max(m["grad_norm"])
         out["is_weight_min"] = jnp.min(jnp.where(m["updated"] > 0, m["is_weight_min"], 1.0))
+        out.update(formation_log(m["spacing_sq"], steps))
         for k in REWARD_TERMS:
             out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
         # The stage of the last episode trained (not of the next one): a run that ends at a phase boundary logs the

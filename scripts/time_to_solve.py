@@ -8,7 +8,9 @@ seconds (and env steps) of training at which each was taken. Prints a table, wri
 `--run LABEL=DIR` (repeatable) names a run whose seeds kept snapshots (`snapshot_every`); DIR may also hold
 one run per seed as `DIR/seed<k>_run/` (seeds trained alone). A snapshot's time is the `wall_s` of the log
 line of the chunk that wrote it: seconds since that process's training loop started, the first chunk's
-compile included (`run.json` says whether seeds were trained alone or vmapped together).
+compile included (`run.json` says whether seeds were trained alone or vmapped together). `--merge JSON`
+(repeatable) keeps the seeds an earlier call scored (same episodes, key and target), so seeds can be scored as
+their runs finish.
 """
 
 from __future__ import annotations
@@ -83,13 +85,17 @@ def plot(data: dict, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", action="append", required=True, help="LABEL=DIR (repeatable)")
+    ap.add_argument("--run", action="append", default=[], help="LABEL=DIR (repeatable)")
+    ap.add_argument("--merge", action="append", default=[],
+                    help="an earlier output JSON whose scored seeds are kept (repeatable; same episodes and key)")
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--target", type=float, default=0.99)
     ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluate.EVAL_KEY)")
     ap.add_argument("--out", default=str(ROOT / "results" / "time_to_solve.json"))
     ap.add_argument("--figure", default=str(ROOT / "results" / "figures" / "time_to_solve.png"))
     args = ap.parse_args(argv)
+    if not args.run and not args.merge:
+        ap.error("give at least one --run LABEL=DIR or --merge JSON")
     runs = {}
     for item in args.run:
         label, sep, d = item.partition("=")
@@ -106,14 +112,22 @@ def main(argv: list[str] | None = None) -> int:
     key = jax.random.PRNGKey(EVAL_KEY if args.key is None else args.key)
     data = {"command": "python scripts/time_to_solve.py " + " ".join(argv or sys.argv[1:]), "git_commit": git_commit(),
             "episodes": args.episodes, "target": args.target, "key": EVAL_KEY if args.key is None else args.key,
-            "runs": {}, "summary": {}}
+            "runs": {}, "summary": {}, "merged": []}
+    for path in args.merge:  # seeds scored by an earlier call (e.g. while another run was still training)
+        old = json.loads(Path(path).read_text())
+        if (old["episodes"], old["key"], old["target"]) != (data["episodes"], data["key"], data["target"]):
+            print(f"error: --merge {path}: episodes, key and target must match this call's", file=sys.stderr)
+            return 2
+        for label, seeds in old["runs"].items():
+            data["runs"].setdefault(label, {}).update(seeds)
+        data["merged"].append({"file": path, "command": old["command"], "git_commit": old["git_commit"]})
     for label, run in runs.items():
-        seeds = {}
+        seeds = data["runs"].setdefault(label, {})
         for sd in seed_dirs(run):
             points = seed_curve(sd, args.episodes, key)
             seeds[sd.name] = {"points": points, "solved_at": first_solved(points, args.target)}
             print(f"{label} {sd.name}: {len(points)} snapshots, solved at {seeds[sd.name]['solved_at']}")
-        data["runs"][label] = seeds
+    for label, seeds in data["runs"].items():
         solved = [d["solved_at"] for d in seeds.values() if d["solved_at"]]
         data["summary"][label] = {
             "seeds": len(seeds), "solved": len(solved),

@@ -89,13 +89,14 @@ def test_formation_metrics_by_hand():
 
 
 def test_evaluate_many_equals_one_evaluation_per_policy():
-    """Several seeds in one vmapped program give each seed's own `evaluate` result (with faults, too)."""
+    """Several seeds in one vmapped program give each seed's own `evaluate` result, with faults (the nominal
+    program is checked the same way through scripts/score_snapshots.py in tests/test_scripts.py)."""
     from lfjax.evaluate import evaluate_many
 
     pols = [lfjax.load_policy(f"results/runs/pqn/seed{k}") for k in (0, 4)]
     pols.append(Policy(params=jax.tree_util.tree_map(lambda x: x * 0 + 0.01, pols[0].params), network=pols[0].network,
                        frame_stack=3, env_config=pols[0].env_config))  # a constant policy
-    for faults in (None, {"latency": 2}):
+    for faults in ({"latency": 2},):
         many = evaluate_many(pols, "easy", 24, key=jax.random.PRNGKey(5), faults=faults)
         one = [lfjax.evaluate(p, "easy", 24, key=jax.random.PRNGKey(5), faults=faults) for p in pols]
         for m, o in zip(many, one):  # outcomes and steps exactly; distances to float32 noise (other fusion)

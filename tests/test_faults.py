@@ -1,6 +1,7 @@
 """The sensor/actuation fault model (world.md §16): off = nominal bit for bit; each fault does what it says."""
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import jax
@@ -22,14 +23,14 @@ LIDAR = slice(15, 36)  # the 21 range readings of a frame (world.md §7)
 ACTIONS = np.random.default_rng(3).integers(0, 40, size=30)
 
 
-def _rollout(levels: dict | None, enabled: bool = True, key: int = 0, randomise: bool = False):
-    """A fixed action sequence on Hard → stacked states [T + 1, ...] (reset first)."""
-    cfg = EnvConfig(faults=flt.FaultConfig(enabled=enabled, randomise=randomise))
-    env = LeaderFollowerEnv(cfg)
-    params = HARD.replace(faults=flt.as_fault_params(levels))
+@functools.cache
+def _runner(enabled: bool, randomise: bool):
+    """One compiled rollout per fault switch; the levels are traced (`EnvParams.faults`), so every test with the
+    same switches reuses it."""
+    env = LeaderFollowerEnv(EnvConfig(faults=flt.FaultConfig(enabled=enabled, randomise=randomise)))
 
     @jax.jit
-    def run(k):
+    def run(k, params):
         s0 = env.reset(k, params)
 
         def body(s, xs):
@@ -40,7 +41,13 @@ def _rollout(levels: dict | None, enabled: bool = True, key: int = 0, randomise:
         _, traj = jax.lax.scan(body, s0, (jnp.asarray(ACTIONS), jax.random.split(k, len(ACTIONS))))
         return jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), s0, traj)
 
-    return run(jax.random.PRNGKey(key))
+    return run
+
+
+def _rollout(levels: dict | None, enabled: bool = True, key: int = 0, randomise: bool = False):
+    """A fixed action sequence on Hard → stacked states [T + 1, ...] (reset first)."""
+    params = HARD.replace(faults=flt.as_fault_params(levels))
+    return _runner(enabled, randomise)(jax.random.PRNGKey(key), params)
 
 
 NOMINAL = _rollout(None, enabled=False)
@@ -154,3 +161,20 @@ def test_fault_section_loads_from_yaml(tmp_path):
     cfg = load_config(tmp_path / "c.yaml")
     assert cfg.env.faults == flt.FaultConfig(enabled=True, randomise=True, latency=2)
     assert dataclasses.replace(cfg.env, faults=flt.FaultConfig()) == load_config(CONFIGS / "pqn_smoke.yaml").env
+
+
+def test_fault_ramp_grows_the_training_levels_from_zero():
+    from lfjax.env import curriculum as cur
+
+    top = flt.as_fault_params({"lidar_noise": 0.1, "dropout_zero": 0.5, "latency": 3, "slip": 0.3})
+    ramped = cur.CurriculumConfig(enabled=False, fault_ramp_episodes=1000)
+    at = lambda cfg, ep: cur.distribution(cfg, jnp.int32(ep), top).base.faults  # noqa: E731
+    f0, f_half, f_end, f_late = (at(ramped, e) for e in (0, 500, 1000, 5000))
+    assert float(f0.lidar_noise) == float(f0.slip) == float(f0.latency) == 0.0
+    assert float(f0.dropout_zero) == 0.5  # a mode's share, not a severity: never ramped
+    np.testing.assert_allclose([float(f_half.lidar_noise), float(f_half.slip)], [0.05, 0.15], rtol=1e-6)
+    assert float(f_half.latency) == 1.0  # floor(1.5)
+    assert _same(f_end, top) and _same(f_late, top)
+    assert _same(at(cur.CurriculumConfig(enabled=False), 0), top)  # no ramp: full levels from the start
+    with pytest.raises(ValueError, match=r"curriculum\.fault_ramp_episodes"):
+        cur.CurriculumConfig(fault_ramp_episodes=-1)

@@ -91,7 +91,7 @@ def _drawable_geometries(key: jax.Array, count: int) -> geo.EnvParams:
 
 
 @pytest.mark.parametrize("topology", ["predecessor", "leader"])
-@pytest.mark.parametrize("n", range(1, 9))
+@pytest.mark.parametrize("n", [1, 2, 4, 8])  # every other N's positions are the front of N = 8's (next test)
 def test_start_chain_is_valid_in_every_drawable_geometry(n, topology):
     cfg = EnvConfig(num_followers=n, follower_topology=topology)
     env = LeaderFollowerEnv(cfg)
@@ -107,6 +107,17 @@ def test_start_chain_is_valid_in_every_drawable_geometry(n, topology):
     np.testing.assert_allclose(np.asarray(s.follower_errors)[..., :2], 0.0, atol=1e-5)
     outcome = np.asarray(s.info["outcome"])
     assert np.all(outcome == 0)
+
+
+def test_a_shorter_start_chain_is_the_front_of_the_longest():
+    k1, k2, k3 = jax.random.split(KEY, 3)
+    leaders = jnp.stack([jax.random.uniform(k1, (256,), minval=0.5, maxval=7.5),
+                         jax.random.uniform(k2, (256,), minval=0.5, maxval=2.5),
+                         jax.random.uniform(k3, (256,), minval=-math.pi, maxval=math.pi)], -1)  # [256, 3]
+    longest = np.asarray(jax.vmap(lambda p: start_chain(EnvConfig(num_followers=8), p))(leaders))  # [256, 8, 3]
+    for n in range(1, 8):
+        chain = np.asarray(jax.vmap(lambda p, n=n: start_chain(EnvConfig(num_followers=n), p))(leaders))
+        np.testing.assert_allclose(chain[:, :, :2], longest[:, :n, :2], atol=1e-6)
 
 
 def test_start_chain_follower_1_is_straight_behind():

@@ -100,19 +100,10 @@ def test_make_train_is_pure_and_vmaps_over_seeds(smoke):
     assert params_hash(a) == params_hash(b) and params_hash(a, 0) != params_hash(a, 1)
 
 
-def test_finished_seed_stands_still(smoke):
-    learner = make_learner(replace(smoke, chunk_steps=64, pqn=replace(smoke.pqn, total_env_steps=1)))
-    chunk = jax.jit(learner.chunk)
-    c, m = chunk(jax.jit(learner.init)(jax.random.PRNGKey(0)))
-    assert bool(c.finished) and int(m["live_steps"]) == 32  # one rollout, then nothing
-    c2, m2 = chunk(c)
-    one = lambda x: jax.tree_util.tree_map(lambda a: a[None], x)  # noqa: E731
-    assert params_hash(one(c)) == params_hash(one(c2)) and int(m2["live_steps"]) == 0
-    assert int(c2.env_steps) == int(c.env_steps) and int(c2.episodes) == int(c.episodes)
-
-
-def test_resume_in_process_is_bit_identical(tmp_path, smoke):
-    cfg = replace(smoke, chunk_steps=64, pqn=replace(smoke.pqn, total_env_steps=6 * 64 * 256))  # 6 chunks
+def test_resume_in_process_is_bit_identical_and_a_finished_seed_stands_still(tmp_path, smoke):
+    # 11 rollouts of 32 steps in chunks of 2: the 6th chunk's second rollout comes after the budget.
+    budget = 11 * 32 * 256
+    cfg = replace(smoke, chunk_steps=64, pqn=replace(smoke.pqn, total_env_steps=budget))
     full = run_experiment(cfg, [0], tmp_path / "a", progress=False)
     part = run_experiment(cfg, [0], tmp_path / "b", progress=False, max_chunks=2)
     assert part.status == "interrupted"
@@ -122,6 +113,11 @@ def test_resume_in_process_is_bit_identical(tmp_path, smoke):
     logs = [(tmp_path / d / "seed0" / "log.jsonl").read_text().splitlines() for d in "ab"]
     strip = lambda ln: {k: v for k, v in json.loads(ln).items() if k != "wall_s"}  # noqa: E731
     assert [strip(x) for x in logs[0]] == [strip(x) for x in logs[1]]
+    last = json.loads(logs[0][-1])  # one live rollout, then the finished seed stood still
+    p = cfg.pqn
+    assert last["live_steps"] == 32 and last["env_steps"] == budget and last["finished"] is True
+    assert last["updates"] == 11 * p.epochs * p.minibatches
+    assert len(last["spacing_rmse"]) == 1 and 0 < last["spacing_rmse"][0] < 1  # world.md §17, per follower
 
 
 def test_smoke_run_learns_the_phase1_geometry(tmp_path, smoke):

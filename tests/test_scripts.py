@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def tiny_results(tmp_path_factory):
     res = tmp_path_factory.mktemp("results")
     run = res / "runs" / "full"
-    run_experiment(load_config(ROOT / "configs" / "smoke.yaml", {"episodes": 12}), [0, 1], run, progress=False)
+    run_experiment(load_config(ROOT / "configs" / "smoke.yaml", {"episodes": 12, "snapshot_every": 1}), [0, 1], run,
+                   progress=False)
     shutil.rmtree(run / "checkpoints")
     return res
 
@@ -87,7 +88,7 @@ def test_phase_summary_reads_each_phase_of_a_log():
     assert "3" not in s["phases"] and s["final_success_window"] == 0.6 and s["first_80pct_episode"] == 400
 
 
-def test_snapshots_and_validation_selection(tmp_path):
+def test_snapshots_and_validation_selection(tiny_results, tmp_path):
     import jax
     import numpy as np
 
@@ -95,10 +96,10 @@ def test_snapshots_and_validation_selection(tmp_path):
     from lfjax.evaluate import VALIDATION_KEY
 
     run, out = tmp_path / "run", tmp_path / "selected"
-    res = run_experiment(load_config(ROOT / "configs" / "smoke.yaml", {"episodes": 12, "snapshot_every": 1}), [0],
-                         run, progress=False)
+    shutil.copytree(tiny_results / "runs" / "full", run)  # the scripts below write into the run
     snaps = sorted((run / "seed0" / "snapshots").glob("ep*.msgpack"))
-    assert len(snaps) == res.chunks  # one per chunk while the seed trains
+    live = [json.loads(ln)["live_steps"] > 0 for ln in (run / "seed0" / "log.jsonl").read_text().splitlines()]
+    assert len(snaps) == sum(live) >= 2  # one per chunk while the seed trains
     # the last snapshot is the exported final policy
     final, last = lfjax.load_policy(run / "seed0"), lfjax.load_policy(snaps[-1])
     assert all(np.array_equal(a, b) for a, b in zip(jax.tree.leaves(final.params), jax.tree.leaves(last.params)))
@@ -158,13 +159,13 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     out = tmp_path / "grid.json"
     seed = tiny_results / "runs" / "full" / "seed0"
     r = _py("scripts/platoon_eval.py", "--policy", "waypoint", "--policy", str(seed), "--geometry", "hard",
-            "generalization", "--followers", "1", "3", "--packet-loss", "0", "0.3", "--topology", "predecessor",
+            "generalization", "--followers", "3", "--packet-loss", "0", "0.3", "--topology", "predecessor",
             "--success-mode", "leader", "platoon", "--episodes", "3", "--out", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
     data = json.loads(out.read_text())
     assert data["command"].startswith("python scripts/platoon_eval.py") and "git_commit" in data
     rows = data["rows"]
-    assert len(rows) == 2 * 2 * 2 * 2 * 2  # policies × geometries × N × losses × modes
+    assert len(rows) == 2 * 2 * 2 * 2  # policies × geometries × losses × modes (one N: each N is a compile)
     assert {r["policy"] for r in rows} == {"waypoint", "full/seed0"}
     for row in rows:
         assert len(row["spacing_rmse"]) == len(row["follower_collision_rate"]) == row["num_followers"]
@@ -174,7 +175,7 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     r = _py("scripts/platoon_eval.py", "render", str(out), "--table", str(md), "--figure", str(png))
     assert r.returncode == 0, r.stderr[-3000:]
     lines = md.read_text().splitlines()
-    assert len(lines) == 2 + 2 * 2 and png.stat().st_size > 0  # header + rule, policies × N (one topology)
+    assert len(lines) == 2 + 2 and png.stat().st_size > 0  # header + rule, policies × N (one topology)
     w3 = next(ln for ln in lines if ln.startswith("| waypoint | predecessor | 3 |"))
     cell = {(r["success_mode"], r["packet_loss"]): r for r in rows
             if r["policy"] == "waypoint" and r["num_followers"] == 3 and r["geometry"] == "hard"}

@@ -15,7 +15,7 @@ import pytest
 
 import lfjax
 from lfjax.config import load_config
-from lfjax.experiment import TrainingDiverged, over_seeds, params_hash, run_experiment
+from lfjax.experiment import TrainingDiverged, params_hash, run_experiment
 from lfjax.learner import make_train
 from lfjax.provenance import host_cpu
 from lfjax.train import Learner
@@ -27,6 +27,13 @@ SMOKE = ROOT / "configs" / "smoke.yaml"
 @pytest.fixture(scope="module")
 def smoke():
     return load_config(SMOKE)
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory, smoke):
+    """The smoke config trained to the end in-process for seeds [0, 1] (several tests read it; one compile)."""
+    out = tmp_path_factory.mktemp("smoke_run") / "run"
+    return out, run_experiment(smoke, [0, 1], out, progress=False)
 
 
 def _run(args, **kw):
@@ -50,20 +57,9 @@ def test_make_train_is_pure_and_vmaps_over_seeds(smoke):
     assert params_hash(a, 0) != params_hash(a, 1)  # each seed has its own key
 
 
-def test_finished_seed_stops_changing(smoke):
-    learner = Learner(load_config(SMOKE, {"episodes": 1}))
-    chunk = jax.jit(learner.chunk)
-    c = jax.jit(learner.init)(jax.random.PRNGKey(0))
-    while not bool(c.finished):
-        c, _ = chunk(c)
-    c2, m = chunk(c)
-    assert params_hash(jax.tree_util.tree_map(lambda x: x[None], c)) == params_hash(
-        jax.tree_util.tree_map(lambda x: x[None], c2))
-    assert int(m["live_steps"]) == 0 and int(c2.env_steps) == int(c.env_steps)
-
-
-def test_a_run_ending_at_a_phase_boundary_logs_the_phase_it_trained_in():
-    """configs/quick.yaml's shape (phase 1 ends where the budget does): the last chunk reports phase 1, not 3."""
+def test_a_run_ending_at_a_phase_boundary_logs_its_phase_and_a_finished_seed_stops_changing():
+    """configs/quick.yaml's shape (phase 1 ends where the budget does): the last chunk reports phase 1, not 3;
+    and a chunk after the budget is reached changes nothing."""
     learner = Learner(load_config(SMOKE, {"episodes": 12, "curriculum": {"phase1_end": 12, "phase2_end": 12}}))
     chunk = jax.jit(learner.chunk)
     c = jax.jit(learner.init)(jax.random.PRNGKey(0))
@@ -72,15 +68,20 @@ def test_a_run_ending_at_a_phase_boundary_logs_the_phase_it_trained_in():
         c, m = chunk(c)
         phases.append(int(m["phase"]))
     assert int(c.episodes) >= 12 and set(phases) == {1}
+    c2, m = chunk(c)
+    one = lambda x: jax.tree_util.tree_map(lambda a: a[None], x)  # noqa: E731
+    assert params_hash(one(c)) == params_hash(one(c2))
+    assert int(m["live_steps"]) == 0 and int(c2.env_steps) == int(c.env_steps)
 
 
-def test_run_exports_policies_and_logs(tmp_path, smoke):
-    out = tmp_path / "run"
-    res = run_experiment(smoke, [0, 1], out, progress=False)
+def test_run_exports_policies_and_logs(smoke_run):
+    out, res = smoke_run
     assert res.status == "finished"
     for s in (0, 1):
         lines = (out / f"seed{s}" / "log.jsonl").read_text().splitlines()
         assert len(lines) == res.chunks and json.loads(lines[-1])["finished"] is True
+        row = json.loads(lines[-1])  # the formation metrics of world.md §17, one per follower
+        assert len(row["spacing_rmse"]) == 1 and 0 <= row["spacing_rmse"][0] < 1
         policy = lfjax.load_policy(out / f"seed{s}")
         assert policy.frame_stack == 3 and policy.actions.shape == (40, 2)
         act = jax.jit(policy.act)(jnp.zeros((5, 108)))
@@ -122,11 +123,9 @@ def _checkpoints(out: Path) -> list[int]:
     return sorted(int(p.name) for p in d.iterdir() if p.name.isdigit()) if d.is_dir() else []
 
 
-def test_sigkill_and_sigterm_then_resume_match_uninterrupted_run(tmp_path):
+def test_sigkill_and_sigterm_then_resume_match_uninterrupted_run(tmp_path, smoke_run):
     args = ["--config", str(SMOKE), "--seed", "0..1"]
-    ref = _run([*args, "--out", str(tmp_path / "ref")])
-    assert ref.returncode == 0, ref.stderr[-2000:]
-    want = _final_hashes(tmp_path / "ref", [0, 1])
+    want = _final_hashes(smoke_run[0], [0, 1])  # uninterrupted, in-process: the CLI must give the same bits
 
     for sig in (signal.SIGKILL, signal.SIGTERM):
         out = tmp_path / f"sig{int(sig)}"
@@ -233,15 +232,11 @@ def test_n_step_learner_trains(smoke):
     assert bool(jnp.any(carry.replay.last))  # episode ends were stored
 
 
-def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(smoke):
-    """A lone seed runs the unbatched program (`over_seeds`), a seed list the vmapped one: close, not bitwise."""
-    learner = Learner(smoke)
-    one = jax.jit(over_seeds(learner.init, 1))(jnp.stack([jax.random.PRNGKey(1)]))
-    two = jax.jit(over_seeds(learner.init, 2))(jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)]))
-    chunk_one, chunk_two = jax.jit(over_seeds(learner.chunk, 1)), jax.jit(over_seeds(learner.chunk, 2))
-    for _ in range(2):
-        one, _ = chunk_one(one)
-        two, _ = chunk_two(two)
+def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(tmp_path, smoke):
+    """A lone seed runs the unbatched program (`over_seeds`), a seed list the vmapped one: close, not bitwise.
+    (Two chunks through `run_experiment`: the programs of the one- and two-seed runs above, compiled once.)"""
+    one = run_experiment(smoke, [1], tmp_path / "one", progress=False, max_chunks=2).carry
+    two = run_experiment(smoke, [0, 1], tmp_path / "two", progress=False, max_chunks=2).carry
     assert int(one.train.updates[0]) > 0  # past warm-up: the comparison covers learning, not just acting
     a = jax.tree_util.tree_leaves(one.train.params)
     b = jax.tree_util.tree_leaves(jax.tree_util.tree_map(lambda x: x[1:], two.train.params))

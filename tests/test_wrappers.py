@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lfjax.env import AutoReset, EnvConfig, FrameStack, GeometryDistribution, LeaderFollowerEnv, VmapEnv, eval_params
-from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStats, make_training_env
+from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStats, formation_log, make_training_env
 
 KEY = jax.random.PRNGKey(0)
 HARD = eval_params("hard")
@@ -177,7 +177,7 @@ def test_episode_stats_counts_returns_and_the_success_ring():
         s = step(jax.random.PRNGKey(i), s, jnp.zeros((b,), jnp.int32), DIST)
         rewards.append(np.asarray(s.reward))
         sums.append(jax.device_get(s.step_sums))
-    assert set(sums[0]) == set(EPISODE_METRICS)
+    assert set(sums[0]) == {*EPISODE_METRICS, "spacing_sq"}
     outcome_done = [x["episodes_done"] for x in sums]
     assert outcome_done == [0, 0, b, 0, 0, b] and int(s.episodes) == 2 * b  # every env times out at step 3
     assert [x["timeouts"] for x in sums] == outcome_done and all(x["successes"] == 0 for x in sums)
@@ -192,3 +192,24 @@ def test_episode_stats_counts_returns_and_the_success_ring():
     m = env.window_metrics(s)
     np.testing.assert_allclose(float(m["return_window"]), ring.mean(), rtol=1e-5)
     assert float(m["success_window"]) == 0.0
+
+
+def test_episode_stats_sums_each_followers_squared_spacing_error():
+    b = 4
+    env = make_training_env(EnvConfig(num_followers=3), frame_stack=1, num_envs=b, window=4)
+    s = jax.jit(env.reset)(KEY, DIST)
+    step = jax.jit(env.step)
+    for i in range(6):  # turning in place opens spacing errors down the chain
+        s = step(jax.random.PRNGKey(i), s, jnp.full((b,), 39, jnp.int32), DIST)
+        e = np.asarray(s.info["spacing_error"])  # [B, 3]
+        assert np.asarray(s.step_sums["spacing_sq"]).shape == (3,)
+        np.testing.assert_allclose(np.asarray(s.step_sums["spacing_sq"]), np.sum(e * e, 0), rtol=1e-6)
+    assert np.all(e[:, 0] > 0)
+
+
+def test_formation_log_is_the_rms_per_follower_and_the_largest_gain():
+    sq = jnp.asarray([[4.0, 1.0, 8.0], [12.0, 3.0, 24.0]])  # [T=2, N=3] Σ_envs e² per step
+    m = formation_log(sq, jnp.int32(4))  # 4 env steps: rms = sqrt([16, 4, 32] / 4) = [2, 1, 2√2]
+    np.testing.assert_allclose(np.asarray(m["spacing_rmse"]), [2.0, 1.0, 2 * np.sqrt(2)], rtol=1e-6)
+    np.testing.assert_allclose(float(m["string_gain_max"]), 2 * np.sqrt(2), rtol=1e-6)
+    assert set(formation_log(sq[:, :1], jnp.int32(4))) == {"spacing_rmse"}  # one follower: no gain

@@ -32,7 +32,7 @@ from lfjax.config import TrainConfig
 from lfjax.env import curriculum as cur
 from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
-from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, make_training_env
+from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
 
 
 @struct.dataclass
@@ -207,7 +207,7 @@ class PQNLearner:
             env_steps = c.env_steps + self.rollout_size
             new = PQNCarry(train=ts, env_state=env_state, key=key, env_steps=env_steps,
                            finished=env_steps >= self.budget_env_steps)
-            return new, {**{k: jnp.sum(v) for k, v in sums.items()}, **upd, "live_steps": jnp.int32(t)}
+            return new, {**{k: jnp.sum(v, 0) for k, v in sums.items()}, **upd, "live_steps": jnp.int32(t)}
 
         def skip(c: PQNCarry) -> tuple[PQNCarry, dict]:  # a finished seed stands still
             return c, jax.tree_util.tree_map(jnp.zeros_like, jax.eval_shape(lambda: work(c)[1]))
@@ -229,6 +229,7 @@ class PQNLearner:
             out[k] = jnp.sum(m[k]) / n_live
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
         out["grad_norm_max"] = jnp.max(m["grad_norm_max"])
+        out.update(formation_log(m["spacing_sq"], steps))
         for k in REWARD_TERMS:
             out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
         st = cur.stage(cfg.curriculum, c.episodes)

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from lfjax.env import geometry as geo
-from lfjax.env.faults import FaultParams
+from lfjax.env.faults import FaultParams, ramp_levels
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,6 +27,10 @@ class CurriculumConfig:
     door_width: tuple[float, float] = (2.0, 1.0)
     d_coll: tuple[float, float] = (0.35, 0.50)  # (phase 1, phases 2–3)
     final_strength: float = 1.0  # randomisation strength reached at the end of phase 2 and kept in phase 3
+    # The training fault levels (env.faults, world.md §16) grow linearly from 0 to their configured values over
+    # the first fault_ramp_episodes episodes (latency through its integers); 0: full levels from the start.
+    # Independent of `enabled`.
+    fault_ramp_episodes: int = 0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.phase1_end, int) and self.phase1_end >= 0):
@@ -41,6 +45,9 @@ class CurriculumConfig:
                 raise ValueError(f"curriculum.{name} must be two numbers in (0, {geo.WORLD_SIZE:g}), got {pair!r}")
         if not (0.0 <= self.final_strength <= 1.0):
             raise ValueError(f"curriculum.final_strength must be in [0, 1], got {self.final_strength!r}")
+        r = self.fault_ramp_episodes
+        if not (isinstance(r, int) and not isinstance(r, bool) and r >= 0):
+            raise ValueError(f"curriculum.fault_ramp_episodes must be an int in [0, inf), got {r!r}")
 
 
 @struct.dataclass
@@ -99,5 +106,8 @@ def distribution(cfg: CurriculumConfig, episode: jax.Array, faults: FaultParams 
     st = stage(cfg, episode)
     base = stage_base(st)
     if faults is not None:
+        if cfg.fault_ramp_episodes:
+            ramp = jnp.clip(jnp.asarray(episode, jnp.float32) / cfg.fault_ramp_episodes, 0.0, 1.0)
+            faults = ramp_levels(faults, ramp)
         base = base.replace(faults=faults)
     return geo.GeometryDistribution(base, st.strength, channel)

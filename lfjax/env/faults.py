@@ -120,6 +120,15 @@ def sample_levels(key: jax.Array, top: FaultParams) -> FaultParams:
     return FaultParams(**drawn)
 
 
+def ramp_levels(top: FaultParams, scale: jax.Array) -> FaultParams:
+    """The levels `top` scaled by `scale` ∈ [0, 1] (a training ramp): every level × scale, latency rounded down
+    to an integer, `dropout_zero` (a mode's share, not a severity) unchanged."""
+    out = {k: getattr(top, k) * scale for k in LEVELS}
+    out["latency"] = jnp.floor(top.latency * scale + 1e-6)  # 1e-6: scale 1 gives exactly top.latency
+    out["dropout_zero"] = top.dropout_zero
+    return FaultParams(**out)
+
+
 def init_commands() -> jax.Array:
     """The command buffer at reset: MAX_LATENCY + 1 zero commands (the robot stands still) → [4, 2]."""
     return jnp.zeros((MAX_LATENCY + 1, 2), jnp.float32)

@@ -9,7 +9,9 @@
 - `VmapEnv`: a batch of B independent envs, one key each.
 - `EpisodeStats`: over a batch (PureJaxRL's `LogWrapper`, brax's `EpisodeWrapper` in spirit): each env's
   running return and length, the global count of finished episodes (which drives the curriculum), a ring of
-  the last W outcomes and returns, and per step the sums every learner logs (`EPISODE_METRICS`).
+  the last W outcomes and returns, and per step the sums every learner logs (`EPISODE_METRICS`, and
+  `spacing_sq`: Σ over envs of each follower's squared spacing error, which `formation_log` turns into a
+  chunk's formation metrics).
 
 Every wrapper exposes `reset(key, params)` / `step(key, state, action, params)`; `params` is passed through
 to the wrapped env (an `EnvParams` for the bare env, a `GeometryDistribution` for `AutoReset`).
@@ -148,7 +150,7 @@ class EpisodeStatsState:
     ep_length: jax.Array  # [E] int32
     recent_success: jax.Array  # [W] last W episode outcomes (1 = success), a ring
     recent_return: jax.Array  # [W]
-    step_sums: dict  # {EPISODE_METRICS name: []} of the last step
+    step_sums: dict  # {EPISODE_METRICS name: []} and spacing_sq [N] of the last step
 
     obs = property(lambda self: self.inner.obs)
     reward = property(lambda self: self.inner.reward)
@@ -168,6 +170,7 @@ class EpisodeStats(Wrapper):
     def reset(self, key: jax.Array, params: Any) -> EpisodeStatsState:
         e, w = self.num_envs, self.window
         sums = {k: jnp.zeros((), jnp.float32 if k == "return_sum" else jnp.int32) for k in EPISODE_METRICS}
+        sums["spacing_sq"] = jnp.zeros((self.env.config.num_followers,), jnp.float32)
         return EpisodeStatsState(self.env.reset(key, params), jnp.zeros((), jnp.int32),
                                  jnp.zeros((e,), jnp.float32), jnp.zeros((e,), jnp.int32),
                                  jnp.zeros((w,), jnp.float32), jnp.zeros((w,), jnp.float32), sums)
@@ -186,7 +189,8 @@ class EpisodeStats(Wrapper):
                 "collision_leader": fin(outcome == COLLISION_LEADER),
                 "collision_follower": fin(outcome == COLLISION_FOLLOWER),
                 "collision_robots": fin(outcome == COLLISION_ROBOTS), "timeouts": fin(outcome == TIMEOUT),
-                "return_sum": fin(ep_return), "length_sum": fin(ep_length)}
+                "return_sum": fin(ep_return), "length_sum": fin(ep_length),
+                "spacing_sq": jnp.sum(jnp.square(inner.info["spacing_error"]), 0)}  # [N]
         return EpisodeStatsState(
             inner, state.episodes + n_done,
             jnp.where(done, 0.0, ep_return), jnp.where(done, 0, ep_length),
@@ -199,6 +203,18 @@ class EpisodeStats(Wrapper):
         seen = jnp.maximum(jnp.minimum(state.episodes, self.window), 1)
         return {"success_window": jnp.sum(state.recent_success) / seen,
                 "return_window": jnp.sum(state.recent_return) / seen}
+
+
+def formation_log(spacing_sq: jax.Array, env_steps: jax.Array) -> dict:
+    """A chunk's formation metrics from its per-step `spacing_sq` sums [T, N] and its env steps (all envs):
+    `spacing_rmse` [N] (follower i's RMS distance to its target over every env step of the chunk) and, with
+    N > 1, `string_gain_max` [] = max_i rmse_i / rmse_{i−1} (the evaluator's string gain, over a chunk's steps
+    instead of an evaluation's; > 1 ⇒ errors grow down the chain)."""
+    rmse = jnp.sqrt(jnp.sum(spacing_sq, 0) / jnp.maximum(env_steps, 1))  # [N]
+    out = {"spacing_rmse": rmse}
+    if rmse.shape[0] > 1:
+        out["string_gain_max"] = jnp.max(rmse[1:] / jnp.maximum(rmse[:-1], 1e-9))
+    return out
 
 
 def make_training_env(config: Any, frame_stack: int, num_envs: int, window: int = 100) -> EpisodeStats:
