@@ -15,7 +15,7 @@ from lfjax.agent.pqn import PQNLearner, q_lambda_targets
 from lfjax.config import load_config
 from lfjax.env import geometry as geo
 from lfjax.experiment import params_hash, run_experiment
-from lfjax.learner import make_learner, make_train
+from lfjax.learner import make_train
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "pqn_smoke.yaml"
