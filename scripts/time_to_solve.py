@@ -56,6 +56,25 @@ def first_solved(points: list[dict], target: float) -> dict | None:
     return None
 
 
+def held_from(points: list[dict], target: float) -> dict | None:
+    """The first snapshot from which every later one also has every geometry at ≥ target (None: the last
+    snapshot misses it): when the run is solved and stays solved."""
+    held = None
+    for p in reversed(points):
+        if not all(p[g] >= target for g in GEOMS):
+            break
+        held = {k: p[k] for k in ("wall_s", "env_steps", "episodes")}
+    return held
+
+
+def share_solved_after(points: list[dict], target: float, start: dict | None) -> float | None:
+    """Of the snapshots after `start` (the first solved one), the share that are solved too (None: no start)."""
+    if start is None:
+        return None
+    later = [p for p in points if p["episodes"] > start["episodes"]]
+    return sum(all(p[g] >= target for g in GEOMS) for p in later) / len(later) if later else None
+
+
 def plot(data: dict, path: Path) -> None:
     import matplotlib
 
@@ -125,15 +144,21 @@ def main(argv: list[str] | None = None) -> int:
         seeds = data["runs"].setdefault(label, {})
         for sd in seed_dirs(run):
             points = seed_curve(sd, args.episodes, key)
-            seeds[sd.name] = {"points": points, "solved_at": first_solved(points, args.target)}
-            print(f"{label} {sd.name}: {len(points)} snapshots, solved at {seeds[sd.name]['solved_at']}")
+            seeds[sd.name] = {"points": points}
+            print(f"{label} {sd.name}: {len(points)} snapshots, solved at {first_solved(points, args.target)}")
     for label, seeds in data["runs"].items():
+        for d in seeds.values():  # merged seeds too: every summary field from the points themselves
+            d["solved_at"] = first_solved(d["points"], args.target)
+            d["held_from"] = held_from(d["points"], args.target)
+            d["share_solved_after"] = share_solved_after(d["points"], args.target, d["solved_at"])
         solved = [d["solved_at"] for d in seeds.values() if d["solved_at"]]
         data["summary"][label] = {
             "seeds": len(seeds), "solved": len(solved),
             "wall_s_to_solve": sorted(x["wall_s"] for x in solved),
             "env_steps_to_solve": sorted(x["env_steps"] for x in solved),
             "median_env_steps_to_solve": float(np.median([x["env_steps"] for x in solved])) if solved else None,
+            "held_from_wall_s": [d["held_from"]["wall_s"] if d["held_from"] else None for d in seeds.values()],
+            "share_solved_after": [d["share_solved_after"] for d in seeds.values()],
         }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(data, indent=1) + "\n")

@@ -180,3 +180,18 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     cell = {(r["success_mode"], r["packet_loss"]): r for r in rows
             if r["policy"] == "waypoint" and r["num_followers"] == 3 and r["geometry"] == "hard"}
     assert f"{100 * cell[('leader', 0.3)]['success_rate']:.0f} / {100 * cell[('platoon', 0.3)]['success_rate']:.0f}" in w3
+
+
+def test_time_to_solve_first_held_and_share():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("time_to_solve", ROOT / "scripts" / "time_to_solve.py")
+    tts = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tts)
+    pts = [{"wall_s": float(i), "env_steps": 10 * i, "episodes": i, "hard": h, "generalization": g}
+           for i, (h, g) in enumerate([(0.5, 0.5), (1.0, 0.99), (1.0, 0.9), (0.99, 1.0), (1.0, 1.0)])]
+    first = tts.first_solved(pts, 0.99)
+    assert first == {"wall_s": 1.0, "env_steps": 10, "episodes": 1}
+    assert tts.held_from(pts, 0.99)["episodes"] == 3  # solved at 1, lost at 2, solved for good from 3
+    assert tts.share_solved_after(pts, 0.99, first) == 2 / 3
+    assert tts.held_from(pts[:3], 0.99) is None and tts.share_solved_after(pts, 0.99, None) is None
