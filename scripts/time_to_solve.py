@@ -48,10 +48,14 @@ def seed_curve(seed_dir: Path, episodes: int, key) -> list[dict]:
     return points
 
 
+def _solved(p: dict, target: float) -> bool:
+    return all(p[g] >= target for g in GEOMS)
+
+
 def first_solved(points: list[dict], target: float) -> dict | None:
     """The first snapshot with every geometry at ≥ target (None: never)."""
     for p in points:
-        if all(p[g] >= target for g in GEOMS):
+        if _solved(p, target):
             return {k: p[k] for k in ("wall_s", "env_steps", "episodes")}
     return None
 
@@ -61,7 +65,7 @@ def held_from(points: list[dict], target: float) -> dict | None:
     snapshot misses it): when the run is solved and stays solved."""
     held = None
     for p in reversed(points):
-        if not all(p[g] >= target for g in GEOMS):
+        if not _solved(p, target):
             break
         held = {k: p[k] for k in ("wall_s", "env_steps", "episodes")}
     return held
@@ -72,7 +76,7 @@ def share_solved_after(points: list[dict], target: float, start: dict | None) ->
     if start is None:
         return None
     later = [p for p in points if p["episodes"] > start["episodes"]]
-    return sum(all(p[g] >= target for g in GEOMS) for p in later) / len(later) if later else None
+    return sum(_solved(p, target) for p in later) / len(later) if later else None
 
 
 def plot(data: dict, path: Path) -> None:
