@@ -5,7 +5,7 @@ and fresh generalization geometries; write one JSON row per cell (with the comma
     python scripts/platoon_eval.py --policy waypoint --policy results/runs/full/seed0 --episodes 200 \\
         --out results/platoon/grid.json
     python scripts/platoon_eval.py --policy waypoint --followers 1 2 --packet-loss 0 --episodes 4 --out /tmp/g.json
-    python scripts/platoon_eval.py render results/platoon/zero_shot.json --table T.md --figure F.png
+    python scripts/platoon_eval.py render results/platoon/zero_shot.json --table T.md --figure F.png [--pool-seeds]
 
 A --policy is `waypoint`, `apf`, `random`, a `policy.msgpack` file or a directory holding one (e.g.
 results/runs/<variant>/seed<k>). Defaults: the full grid N = 1..6 × loss {0, 0.1, 0.3} × both topologies ×
@@ -37,6 +37,30 @@ def _load(spec: str):
         raise ValueError(f"--policy {spec!r} is neither one of {sorted(make)} nor a policy.msgpack (or a folder with one)")
     name = "/".join(file.parent.parts[-2:]) if path.is_dir() or file.name == "policy.msgpack" else file.stem
     return name, lfjax.load_policy(file)
+
+
+CELL = ("geometry", "num_followers", "packet_loss", "topology", "success_mode")  # a row's coordinates
+
+
+def pool_seeds(rows: list[dict]) -> list[dict]:
+    """Rows of the seeds of one variant (policies named `<variant>/seed<k>`) pooled into one row per cell,
+    policy `<variant> (<n> seeds)`: the mean success rate and the mean largest string gain over the seeds;
+    other policies pass through unchanged."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        variant, _, seed = r["policy"].rpartition("/")
+        name = variant if variant and seed.startswith("seed") else r["policy"]
+        groups.setdefault((name, *(r[k] for k in CELL)), []).append(r)
+    out = []
+    for (name, *_), rs in groups.items():
+        if len(rs) == 1 and rs[0]["policy"] == name:
+            out.append(rs[0])
+            continue
+        gains = [r["string_gain_max"] for r in rs if r.get("string_gain_max") is not None]
+        out.append({**{k: rs[0][k] for k in CELL}, "policy": f"{name} ({len(rs)} seed{'s' * (len(rs) > 1)})",
+                    "success_rate": sum(r["success_rate"] for r in rs) / len(rs),
+                    "string_gain_max": sum(gains) / len(gains) if gains else None})
+    return out
 
 
 def table(rows: list[dict], geometry: str = "hard") -> str:
@@ -98,8 +122,10 @@ def main(argv: list[str] | None = None) -> int:
         rp.add_argument("grid")
         rp.add_argument("--table", required=True)
         rp.add_argument("--figure", required=True)
+        rp.add_argument("--pool-seeds", action="store_true", help="one row per variant: the mean over its seeds")
         ra = rp.parse_args(argv[1:])
         rows = json.loads(Path(ra.grid).read_text())["rows"]
+        rows = pool_seeds(rows) if ra.pool_seeds else rows
         Path(ra.table).write_text(table(rows))
         figure(rows, Path(ra.figure))
         print(f"wrote {ra.table} and {ra.figure}")
