@@ -1,6 +1,7 @@
 # Tests only: configs/pqn.yaml trained on the phase-1 widths (gap 3.0, door 2.0, d_coll 0.35) under full
-# randomisation for 1.2M env steps, a checkpoint after every chunk of 10 rollouts (≈ 45 s on 2 cores).
-# After it the greedy policy passes the fixed phase-1 geometry (measured: 100/100 episodes, seed 0).
+# randomisation for 0.8M env steps, a checkpoint after every chunk of 10 rollouts (≈ 40 s on 2 cores).
+# After it the greedy policy passes the fixed phase-1 geometry (measured: 100/100 episodes for each of seeds
+# 0, 1, 2; at 0.6M seed 2 passed only 50/100, at 0.4M seed 0 none).
 inherit: pqn.yaml
 name: pqn_smoke
 checkpoint_every: 1
@@ -10,4 +11,4 @@ curriculum:
   door_width: [2.0, 2.0]
   d_coll: [0.35, 0.35]
 pqn:
-  total_env_steps: 1200000
+  total_env_steps: 800000

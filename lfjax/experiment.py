@@ -18,10 +18,12 @@ it was made with.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import signal
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -175,6 +177,19 @@ def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:
             log.write_text("".join(ln + "\n" for ln in keep))
 
 
+@functools.lru_cache(maxsize=8)
+def _programs(factory: Callable, config: TrainConfig, num_seeds: int) -> tuple[Any, NamedSharding, Any, Any]:
+    """(learner, seed sharding, jitted init, jitted chunk) for `num_seeds` seeds, built once per process and
+    (learner factory, config, seed count): a second run of the same config in one process (a resume, a test)
+    neither traces nor compiles again."""
+    learner = factory(config)
+    sharding = seed_mesh(num_seeds)
+    init = jax.jit(over_seeds(learner.init, num_seeds), out_shardings=sharding)
+    chunk_fn = jax.jit(over_seeds(learner.chunk, num_seeds), in_shardings=(sharding,), out_shardings=sharding,
+                       donate_argnums=0)
+    return learner, sharding, init, chunk_fn
+
+
 def over_seeds(fn, num_seeds: int):
     """`fn` (one seed's pytree → pytree) lifted to a leading [S] seed axis: `vmap` for several seeds, the
     unbatched `fn` between a free squeeze and expand for one (checkpoints and logs keep the [1, ...] axis)."""
@@ -200,12 +215,8 @@ def run_experiment(
     """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`. `max_chunks` stops early (tests)."""
     out_dir = Path(out_dir)
     prepare_out_dir(out_dir, config, seeds, resume)
-    learner = make_learner(config)
-    sharding = seed_mesh(len(seeds))
+    learner, sharding, init, chunk_fn = _programs(make_learner, config, len(seeds))
     keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
-    init = jax.jit(over_seeds(learner.init, len(seeds)), out_shardings=sharding)
-    chunk_fn = jax.jit(over_seeds(learner.chunk, len(seeds)), in_shardings=(sharding,), out_shardings=sharding,
-                       donate_argnums=0)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     mngr = _checkpoint_manager(out_dir)

@@ -157,8 +157,8 @@ def test_train_queue_trains_lands_and_skips(tmp_path):
 
 def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     out = tmp_path / "grid.json"
-    seed = tiny_results / "runs" / "full" / "seed0"
-    r = _py("scripts/platoon_eval.py", "--policy", "waypoint", "--policy", str(seed), "--geometry", "hard",
+    run = tiny_results / "runs" / "full"  # two policies of one architecture: one compiled rollout per mode
+    r = _py("scripts/platoon_eval.py", "--policy", str(run / "seed1"), "--policy", str(run / "seed0"), "--geometry", "hard",
             "generalization", "--followers", "3", "--packet-loss", "0", "0.3", "--topology", "predecessor",
             "--success-mode", "leader", "platoon", "--episodes", "3", "--out", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
@@ -166,7 +166,7 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     assert data["command"].startswith("python scripts/platoon_eval.py") and "git_commit" in data
     rows = data["rows"]
     assert len(rows) == 2 * 2 * 2 * 2  # policies × geometries × losses × modes (one N: each N is a compile)
-    assert {r["policy"] for r in rows} == {"waypoint", "full/seed0"}
+    assert {r["policy"] for r in rows} == {"full/seed1", "full/seed0"}
     for row in rows:
         assert len(row["spacing_rmse"]) == len(row["follower_collision_rate"]) == row["num_followers"]
     bad = _py("scripts/platoon_eval.py", "--policy", "oracle", "--out", str(out))
@@ -176,9 +176,9 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     lines = md.read_text().splitlines()
     assert len(lines) == 2 + 2 and png.stat().st_size > 0  # header + rule, policies × N (one topology)
-    w3 = next(ln for ln in lines if ln.startswith("| waypoint | predecessor | 3 |"))
+    w3 = next(ln for ln in lines if ln.startswith("| full/seed1 | predecessor | 3 |"))
     cell = {(r["success_mode"], r["packet_loss"]): r for r in rows
-            if r["policy"] == "waypoint" and r["num_followers"] == 3 and r["geometry"] == "hard"}
+            if r["policy"] == "full/seed1" and r["num_followers"] == 3 and r["geometry"] == "hard"}
     assert f"{100 * cell[('leader', 0.3)]['success_rate']:.0f} / {100 * cell[('platoon', 0.3)]['success_rate']:.0f}" in w3
 
 
@@ -195,3 +195,21 @@ def test_time_to_solve_first_held_and_share():
     assert tts.held_from(pts, 0.99)["episodes"] == 3  # solved at 1, lost at 2, solved for good from 3
     assert tts.share_solved_after(pts, 0.99, first) == 2 / 3
     assert tts.held_from(pts[:3], 0.99) is None and tts.share_solved_after(pts, 0.99, None) is None
+
+
+def test_pooling_seeds_averages_each_cell_over_a_variants_seeds():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("platoon_eval", ROOT / "scripts" / "platoon_eval.py")
+    pe = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pe)
+    cell = {"geometry": "hard", "num_followers": 3, "packet_loss": 0.0, "topology": "leader", "success_mode": "platoon"}
+    rows = [{**cell, "policy": "pqn/seed0", "success_rate": 1.0, "string_gain_max": 0.9},
+            {**cell, "policy": "pqn/seed1", "success_rate": 0.5, "string_gain_max": 1.1},
+            {**cell, "num_followers": 6, "policy": "pqn/seed0", "success_rate": 0.25, "string_gain_max": None},
+            {**cell, "policy": "waypoint", "success_rate": 1.0, "string_gain_max": 0.95}]
+    pooled = {(r["policy"], r["num_followers"]): r for r in pe.pool_seeds(rows)}
+    assert set(pooled) == {("pqn (2 seeds)", 3), ("pqn (1 seed)", 6), ("waypoint", 3)}
+    assert pooled[("pqn (2 seeds)", 3)]["success_rate"] == 0.75
+    assert pooled[("pqn (2 seeds)", 3)]["string_gain_max"] == pytest.approx(1.0)
+    assert pooled[("pqn (1 seed)", 6)]["string_gain_max"] is None and pooled[("waypoint", 3)] is rows[3]

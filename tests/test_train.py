@@ -16,7 +16,6 @@ import pytest
 import lfjax
 from lfjax.config import load_config
 from lfjax.experiment import TrainingDiverged, params_hash, run_experiment
-from lfjax.learner import make_train
 from lfjax.provenance import host_cpu
 from lfjax.train import Learner
 
@@ -46,28 +45,22 @@ def _final_hashes(out: Path, seeds) -> list[str]:
     return [json.loads((out / f"seed{s}" / "summary.json").read_text())["params_sha256"] for s in seeds]
 
 
-def test_make_train_is_pure_and_vmaps_over_seeds(smoke):
-    small = load_config(SMOKE, {"episodes": 12})
-    train = jax.jit(jax.vmap(make_train(small)))
-    keys = jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)])
-    a = train(keys)
-    b = train(keys)
-    assert bool(jnp.all(a.finished)) and bool(jnp.all(a.episodes >= 12))
-    assert params_hash(a) == params_hash(b)  # same config + seed ⇒ the same bits
-    assert params_hash(a, 0) != params_hash(a, 1)  # each seed has its own key
-
-
 def test_a_run_ending_at_a_phase_boundary_logs_its_phase_and_a_finished_seed_stops_changing():
     """configs/quick.yaml's shape (phase 1 ends where the budget does): the last chunk reports phase 1, not 3;
-    and a chunk after the budget is reached changes nothing."""
-    learner = Learner(load_config(SMOKE, {"episodes": 12, "curriculum": {"phase1_end": 12, "phase2_end": 12}}))
+    and a chunk after the budget is reached changes nothing. With replay.n_step = 3 (the robust variant's
+    lever), so the same program also shows the n-step learner training: updates made, finite losses."""
+    cfg = load_config(SMOKE, {"episodes": 12, "curriculum": {"phase1_end": 12, "phase2_end": 12},
+                              "replay": {"n_step": 3}})
+    learner = Learner(cfg)
     chunk = jax.jit(learner.chunk)
     c = jax.jit(learner.init)(jax.random.PRNGKey(0))
     phases = []
     while not bool(c.finished):
         c, m = chunk(c)
         phases.append(int(m["phase"]))
+        assert np.isfinite(float(m["loss"])) and np.isfinite(float(m["q_abs_max"]))
     assert int(c.episodes) >= 12 and set(phases) == {1}
+    assert int(c.train.updates) > 0 and bool(jnp.any(c.replay.last))  # learned; episode ends were stored
     c2, m = chunk(c)
     one = lambda x: jax.tree_util.tree_map(lambda a: a[None], x)  # noqa: E731
     assert params_hash(one(c)) == params_hash(one(c2))
@@ -88,25 +81,10 @@ def test_run_exports_policies_and_logs(smoke_run):
         assert act.shape == (5,) and act.dtype == jnp.int32
         assert (out / f"seed{s}" / "policy.msgpack").stat().st_size < 5e6
     assert any("checkpoint" in p.name for p in out.iterdir())
+    assert len(set(_final_hashes(out, [0, 1]))) == 2  # each seed has its own key
     # the policy plays in the evaluator
     m = lfjax.evaluate(lfjax.load_policy(out / "seed0"), "easy", num_episodes=4)
     assert m["num_episodes"] == 4
-
-
-def test_resume_in_process_is_bit_identical(tmp_path, smoke):
-    full = run_experiment(smoke, [0], tmp_path / "a", progress=False)
-    part = run_experiment(smoke, [0], tmp_path / "b", progress=False, max_chunks=3)
-    assert part.status == "interrupted"
-    rest = run_experiment(smoke, [0], tmp_path / "b", resume=True, progress=False)
-    assert rest.status == "finished" and rest.chunks == full.chunks
-    assert params_hash(rest.carry) == params_hash(full.carry)
-    assert _final_hashes(tmp_path / "a", [0]) == _final_hashes(tmp_path / "b", [0])
-    log_b = [json.loads(ln)["chunk"] for ln in (tmp_path / "b" / "seed0" / "log.jsonl").read_text().splitlines()]
-    assert log_b == list(range(1, full.chunks + 1))
-    run = json.loads((tmp_path / "b" / "run.json").read_text())
-    resumes = run["resumes"]
-    assert [r["chunk"] for r in resumes] == [3] and resumes[0]["git_commit"]  # which code continued the run
-    assert run["cpu"] == resumes[0]["cpu"] == host_cpu() != "unknown"  # and on which kind of CPU
 
 
 def _wait_for(pred, timeout=240):
@@ -123,28 +101,40 @@ def _checkpoints(out: Path) -> list[int]:
     return sorted(int(p.name) for p in d.iterdir() if p.name.isdigit()) if d.is_dir() else []
 
 
-def test_sigkill_and_sigterm_then_resume_match_uninterrupted_run(tmp_path, smoke_run):
-    args = ["--config", str(SMOKE), "--seed", "0..1"]
+def test_sigterm_then_sigkill_then_resume_match_uninterrupted_run(tmp_path, smoke_run):
+    """One CLI run stopped twice: SIGTERM mid-chunk, resumed, SIGKILL between chunks, resumed to the end."""
+    args = ["--config", str(SMOKE), "--seed", "0..1", "--out", str(tmp_path / "run")]
+    out, log = tmp_path / "run", tmp_path / "run" / "seed0" / "log.jsonl"
     want = _final_hashes(smoke_run[0], [0, 1])  # uninterrupted, in-process: the CLI must give the same bits
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    cli = [sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", "--eval-episodes", "0", *args]
 
-    for sig in (signal.SIGKILL, signal.SIGTERM):
-        out = tmp_path / f"sig{int(sig)}"
-        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        proc = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", "--eval-episodes", "0", *args,
-                                 "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
-        log = out / "seed0" / "log.jsonl"
-        if sig == signal.SIGKILL:  # between chunks: right after the second checkpoint is committed
-            assert _wait_for(lambda out=out: len(_checkpoints(out)) >= 1 and _checkpoints(out)[-1] >= 2)
-        else:  # mid-chunk: as soon as the first chunk is logged, the next one is running
-            assert _wait_for(lambda log=log: log.is_file() and log.read_text().count("\n") >= 1)
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=120)
-        if sig == signal.SIGTERM:
-            assert proc.returncode == 0, err.decode()[-2000:]
-        assert not (out / "seed0" / "summary.json").exists()
-        res = _run([*args, "--out", str(out), "--resume"])
-        assert res.returncode == 0, res.stderr[-2000:]
-        assert _final_hashes(out, [0, 1]) == want, sig
+    proc = subprocess.Popen(cli, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    # mid-chunk: as soon as the first chunk is logged, the next one is running
+    assert _wait_for(lambda: log.is_file() and log.read_text().count("\n") >= 1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err.decode()[-2000:]  # a clean stop with a checkpoint
+    stopped = _checkpoints(out)[-1]
+
+    proc = subprocess.Popen([*cli, "--resume"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    # between chunks: right after the resumed run commits its second checkpoint
+    assert _wait_for(lambda: _checkpoints(out)[-1] >= stopped + 2)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=120)
+    with log.open("a") as f:  # as if killed after a chunk's log line and before its checkpoint: dropped on resume
+        f.write(json.dumps({"chunk": _checkpoints(out)[-1] + 1}) + "\n")
+    assert not (out / "seed0" / "summary.json").exists()
+
+    res = _run([*args, "--resume"])
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert _final_hashes(out, [0, 1]) == want  # same config + seed ⇒ the same bits, across both stops
+    chunks = [json.loads(ln)["chunk"] for ln in log.read_text().splitlines()]
+    assert chunks == list(range(1, smoke_run[1].chunks + 1))  # no chunk logged twice or lost
+    run = json.loads((out / "run.json").read_text())
+    assert [r["chunk"] for r in run["resumes"]][0] == stopped and len(run["resumes"]) == 2
+    assert all(r["git_commit"] for r in run["resumes"])  # which code continued the run
+    assert run["cpu"] == run["resumes"][0]["cpu"] == host_cpu() != "unknown"  # and on which kind of CPU
 
 
 def test_non_finite_loss_stops_and_keeps_last_checkpoint(tmp_path, smoke, monkeypatch):
@@ -216,20 +206,6 @@ print(json.dumps({{"devices": len(jax.devices()), "shards": len(leaf.sharding.de
     assert res.returncode == 0, res.stderr[-2000:]
     info = json.loads(res.stdout.strip().splitlines()[-1])
     assert info == {"devices": 2, "shards": 2}
-
-
-def test_n_step_learner_trains(smoke):
-    """replay.n_step = 3 (the robust variant's lever): the same scanned loop, finite losses, updates made."""
-    from dataclasses import replace
-
-    cfg = replace(smoke, replay=replace(smoke.replay, n_step=3))
-    learner = Learner(cfg)
-    carry = jax.jit(learner.init)(jax.random.PRNGKey(0))
-    chunk = jax.jit(learner.chunk)
-    for _ in range(3):
-        carry, m = chunk(carry)
-    assert int(carry.train.updates) > 0 and np.isfinite(float(m["loss"])) and np.isfinite(float(m["q_abs_max"]))
-    assert bool(jnp.any(carry.replay.last))  # episode ends were stored
 
 
 def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(tmp_path, smoke):

@@ -34,6 +34,9 @@ from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
 
+MEAN_UPDATE_METRICS = ("loss", "q_mean", "td_abs", "grad_norm")  # an iteration's update metrics: means over steps
+UPDATE_METRICS = (*MEAN_UPDATE_METRICS, "q_abs_max", "grad_norm_max")  # and maxima
+
 
 @struct.dataclass
 class PQNTrainState:
@@ -191,7 +194,7 @@ class PQNLearner:
             return jax.lax.scan(minibatch, ts, order)
 
         ts, metrics = jax.lax.scan(epoch, ts, jax.random.split(key, p.epochs))  # metrics [K, M]
-        out = {k: jnp.mean(metrics[k]) for k in ("loss", "q_mean", "td_abs", "grad_norm")}
+        out = {k: jnp.mean(metrics[k]) for k in MEAN_UPDATE_METRICS}
         out.update(q_abs_max=jnp.max(metrics["q_abs_max"]), grad_norm_max=jnp.max(metrics["grad_norm"]))
         return ts, out
 
@@ -210,7 +213,11 @@ class PQNLearner:
             return new, {**{k: jnp.sum(v, 0) for k, v in sums.items()}, **upd, "live_steps": jnp.int32(t)}
 
         def skip(c: PQNCarry) -> tuple[PQNCarry, dict]:  # a finished seed stands still
-            return c, jax.tree_util.tree_map(jnp.zeros_like, jax.eval_shape(lambda: work(c)[1]))
+            # work's metrics as zeros, built without tracing work a second time (cond checks the structure)
+            zero = jnp.zeros((), jnp.float32)
+            sums = {**jax.tree_util.tree_map(jnp.zeros_like, c.env_state.step_sums),
+                    **{f"{k}_sum": zero for k in REWARD_TERMS}}
+            return c, {**sums, **dict.fromkeys(UPDATE_METRICS, zero), "live_steps": jnp.int32(0)}
 
         return jax.lax.cond(c.finished, skip, work, c)
 
@@ -225,7 +232,7 @@ class PQNLearner:
         steps = jnp.maximum(jnp.sum(m["live_steps"]), 1) * cfg.num_envs
         out = {k: jnp.sum(m[k]) for k in (*EPISODE_METRICS, "live_steps")}
         out["updated"] = jnp.sum(live) * cfg.pqn.epochs * cfg.pqn.minibatches
-        for k in ("loss", "q_mean", "td_abs", "grad_norm"):
+        for k in MEAN_UPDATE_METRICS:
             out[k] = jnp.sum(m[k]) / n_live
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
         out["grad_norm_max"] = jnp.max(m["grad_norm_max"])
