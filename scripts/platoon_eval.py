@@ -5,7 +5,7 @@ and fresh generalization geometries; write one JSON row per cell (with the comma
     python scripts/platoon_eval.py --policy waypoint --policy results/runs/full/seed0 --episodes 200 \\
         --out results/platoon/grid.json
     python scripts/platoon_eval.py --policy waypoint --followers 1 2 --packet-loss 0 --episodes 4 --out /tmp/g.json
-    python scripts/platoon_eval.py render results/platoon/zero_shot.json --table T.md --figure F.png [--pool-seeds]
+    python scripts/platoon_eval.py render GRID.json [MORE.json ...] --table T.md --figure F.png [--pool-seeds]
 
 A --policy is `waypoint`, `apf`, `random`, a `policy.msgpack` file or a directory holding one (e.g.
 results/runs/<variant>/seed<k>). Defaults: the full grid N = 1..6 × loss {0, 0.1, 0.3} × both topologies ×
@@ -117,14 +117,14 @@ def figure(rows: list[dict], path: Path, geometry: str = "hard") -> None:
 def main(argv: list[str] | None = None) -> int:
     if argv is None:
         argv = sys.argv[1:]
-    if argv and argv[0] == "render":  # platoon_eval.py render GRID.json --table T.md --figure F.png
+    if argv and argv[0] == "render":  # platoon_eval.py render GRID.json [GRID2.json ...] --table T.md --figure F.png
         rp = argparse.ArgumentParser(prog="platoon_eval.py render")
-        rp.add_argument("grid")
+        rp.add_argument("grid", nargs="+", help="one or more grid JSONs (their rows are rendered together)")
         rp.add_argument("--table", required=True)
         rp.add_argument("--figure", required=True)
         rp.add_argument("--pool-seeds", action="store_true", help="one row per variant: the mean over its seeds")
         ra = rp.parse_args(argv[1:])
-        rows = json.loads(Path(ra.grid).read_text())["rows"]
+        rows = [r for g in ra.grid for r in json.loads(Path(g).read_text())["rows"]]
         rows = pool_seeds(rows) if ra.pool_seeds else rows
         Path(ra.table).write_text(table(rows))
         figure(rows, Path(ra.figure))

@@ -176,6 +176,11 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     lines = md.read_text().splitlines()
     assert len(lines) == 2 + 2 and png.stat().st_size > 0  # header + rule, policies × N (one topology)
+    half = tmp_path / "half.json"  # two grid files render as one: each holds one policy's rows
+    half.write_text(json.dumps({"rows": [r for r in rows if r["policy"] == "full/seed0"]}))
+    out.write_text(json.dumps({"rows": [r for r in rows if r["policy"] == "full/seed1"]}))
+    r = _py("scripts/platoon_eval.py", "render", str(out), str(half), "--table", str(md), "--figure", str(png))
+    assert r.returncode == 0 and md.read_text().splitlines() == lines, r.stderr[-3000:]
     w3 = next(ln for ln in lines if ln.startswith("| full/seed1 | predecessor | 3 |"))
     cell = {(r["success_mode"], r["packet_loss"]): r for r in rows
             if r["policy"] == "full/seed1" and r["num_followers"] == 3 and r["geometry"] == "hard"}
