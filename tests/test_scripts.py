@@ -25,6 +25,16 @@ def tiny_results(tmp_path_factory):
     return res
 
 
+def _script(name: str):
+    """scripts/<name>.py imported as a module (the scripts are not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _py(*args):
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=600, cwd=ROOT)
 
@@ -71,11 +81,7 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
 
 
 def test_phase_summary_reads_each_phase_of_a_log():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("make_figures", ROOT / "scripts" / "make_figures.py")
-    mf = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mf)
+    mf = _script("make_figures")
     log = [{"phase": 1, "episodes": 100, "success_window": 0.1, "q_mean": 5.0, "updated": 0},  # warm-up: no Q
            {"phase": 1, "episodes": 200, "success_window": 0.3, "q_mean": 50.0, "updated": 10},
            {"phase": 1, "episodes": 300, "success_window": 0.2, "q_mean": 70.0, "updated": 10},
@@ -188,11 +194,7 @@ def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
 
 
 def test_time_to_solve_first_held_and_share():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("time_to_solve", ROOT / "scripts" / "time_to_solve.py")
-    tts = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tts)
+    tts = _script("time_to_solve")
     pts = [{"wall_s": float(i), "env_steps": 10 * i, "episodes": i, "hard": h, "generalization": g}
            for i, (h, g) in enumerate([(0.5, 0.5), (1.0, 0.99), (1.0, 0.9), (0.99, 1.0), (1.0, 1.0)])]
     first = tts.first_solved(pts, 0.99)
@@ -203,11 +205,7 @@ def test_time_to_solve_first_held_and_share():
 
 
 def test_pooling_seeds_averages_each_cell_over_a_variants_seeds():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("platoon_eval", ROOT / "scripts" / "platoon_eval.py")
-    pe = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(pe)
+    pe = _script("platoon_eval")
     cell = {"geometry": "hard", "num_followers": 3, "packet_loss": 0.0, "topology": "leader", "success_mode": "platoon"}
     rows = [{**cell, "policy": "pqn/seed0", "success_rate": 1.0, "string_gain_max": 0.9},
             {**cell, "policy": "pqn/seed1", "success_rate": 0.5, "string_gain_max": 1.1},

@@ -103,8 +103,9 @@ def _checkpoints(out: Path) -> list[int]:
 
 def test_sigterm_then_sigkill_then_resume_match_uninterrupted_run(tmp_path, smoke_run):
     """One CLI run stopped twice: SIGTERM mid-chunk, resumed, SIGKILL between chunks, resumed to the end."""
-    args = ["--config", str(SMOKE), "--seed", "0..1", "--out", str(tmp_path / "run")]
-    out, log = tmp_path / "run", tmp_path / "run" / "seed0" / "log.jsonl"
+    out = tmp_path / "run"
+    log = out / "seed0" / "log.jsonl"
+    args = ["--config", str(SMOKE), "--seed", "0..1", "--out", str(out)]
     want = _final_hashes(smoke_run[0], [0, 1])  # uninterrupted, in-process: the CLI must give the same bits
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     cli = [sys.executable, str(ROOT / "scripts" / "run.py"), "--no-progress", "--eval-episodes", "0", *args]
