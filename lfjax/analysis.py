@@ -2,8 +2,10 @@
 
 Per row of Table 2 and per geometry: the mean over seeds with a 95% percentile bootstrap interval across
 seeds, and the interquartile mean (IQM) with rliable's stratified-bootstrap 95% interval (Agarwal et al. 2021),
-which one lucky or unlucky seed moves less than the mean. `performance_profiles` gives, per row, the fraction
-of (seed, geometry) runs whose success exceeds each threshold τ, with bootstrap bands.
+which one lucky or unlucky seed moves less than the mean. `snapshot_aggregate` does the same for a row's
+last policy snapshots (`scripts/score_snapshots.py`), so that one lucky or unlucky final checkpoint cannot
+decide a row. `performance_profiles` gives, per row, the fraction of (seed, geometry) runs whose success
+exceeds each threshold τ, with bootstrap bands.
 """
 
 from __future__ import annotations
@@ -68,6 +70,22 @@ def aggregate(per_seed: dict[str, dict]) -> dict:
     return agg
 
 
+def snapshot_aggregate(snapshots_eval: dict) -> dict:
+    """Per geometry scored by `scripts/score_snapshots.py` (Hard and fresh geometries): each seed's mean success
+    over its last snapshots, then across seeds their mean with a bootstrap interval and their IQM with rliable's
+    interval; plus the scoring window and how many snapshots each seed contributed."""
+    seeds = snapshots_eval["seeds"]
+    out = {"last_episodes": snapshots_eval["last_episodes"], "episodes_per_snapshot": snapshots_eval["episodes"],
+           "snapshots_per_seed": {s: len(d["snapshots"]) for s, d in seeds.items()}}
+    for g in ("hard", "generalization"):
+        means = [d[f"{g}_mean"] for d in seeds.values()]  # [seeds]
+        iqm, iqm_ci95 = iqm_ci(np.array(means))
+        out[g] = {"seeds": len(means), "success_rate": float(np.mean(means)),
+                  "success_rate_ci95_seeds": bootstrap_ci(means), "success_rate_iqm": iqm,
+                  "success_rate_iqm_ci95": iqm_ci95}
+    return out
+
+
 def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2_000
                          ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Per row ({name: [runs, tasks] success}), the fraction of runs with success > τ for each τ, and its
@@ -78,4 +96,5 @@ def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps:
     return rly.create_performance_profile({k: np.asarray(v, float) for k, v in per_row.items()}, taus, reps=reps)
 
 
-__all__ = ["GEOMETRIES", "aggregate", "bootstrap_ci", "iqm_ci", "paper_reference", "performance_profiles"]
+__all__ = ["GEOMETRIES", "aggregate", "bootstrap_ci", "iqm_ci", "paper_reference", "performance_profiles",
+           "snapshot_aggregate"]

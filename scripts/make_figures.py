@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_profiles
+from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_profiles, snapshot_aggregate
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
@@ -137,6 +137,9 @@ def main() -> None:
                 logs.setdefault(v, {})[seed_dir.name] = read_log(seed_dir / "log.jsonl")
         if per_seed:
             table["variants"][v] = {"per_seed": per_seed, "aggregate": aggregate(per_seed)}
+            snaps = runs / v / "snapshots_eval.json"
+            if snaps.is_file():  # the row's last policy snapshots, scored by scripts/score_snapshots.py
+                table["variants"][v]["snapshots"] = snapshot_aggregate(json.loads(snaps.read_text()))
     for c, make in (("waypoint", WaypointController), ("apf", APFController), ("random", RandomPolicy)):
         table["controllers"][c] = evaluate_cached(c, make, "controller", args.episodes)
     # The PER claim: episodes to the reward plateau, with and without PER.
@@ -228,6 +231,24 @@ def render_markdown(table: dict) -> str:
                      f"{_pct(a['generalization']['success_rate_iqm'], a['generalization']['success_rate_iqm_ci95'])} | "
                      f"{_pct(a['global_success_iqm'], a['global_success_iqm_ci95'])} |")
     lines.append("")
+    snap_rows = [v for v, d in table["variants"].items() if "snapshots" in d]
+    if snap_rows:
+        lines += ["## Final policies against their last snapshots", "",
+                  "Success %, IQM over seeds [rliable's stratified-bootstrap 95% interval]. Final: each seed's final "
+                  "policy (the rows above). Last snapshots: each seed's mean over its policy snapshots in its last "
+                  "training episodes (`runs/<variant>/snapshots_eval.json`, `scripts/score_snapshots.py`, the "
+                  "evaluation key), so one lucky or unlucky last checkpoint cannot decide the row. Rows trained "
+                  "without snapshots are not listed.", "",
+                  "| variant | seeds | window: episodes (snapshots per seed) | hard: final | hard: last snapshots "
+                  "| generalization: final | generalization: last snapshots |", "|---|---|---|---|---|---|---|"]
+        for v in snap_rows:
+            a, sn = table["variants"][v]["aggregate"], table["variants"][v]["snapshots"]
+            lo, hi = min(sn["snapshots_per_seed"].values()), max(sn["snapshots_per_seed"].values())
+            lines.append(f"| {_label(v)} | {a['hard']['seeds']} | last {sn['last_episodes']} "
+                         f"({lo if lo == hi else f'{lo}–{hi}'}) | "
+                         + " | ".join(f"{_pct(x[g]['success_rate_iqm'], x[g]['success_rate_iqm_ci95'])}"
+                                      for g in ("hard", "generalization") for x in (a, sn)) + " |")
+        lines.append("")
     pqn_rows = [v for v in PQN_ORDER if v in table["variants"]]
     if pqn_rows:
         lines += ["## Under PQN: the paper's ablations with the second learner", "",

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from lfjax.analysis import GEOMETRIES, aggregate, bootstrap_ci, iqm_ci, paper_reference
+from lfjax.analysis import GEOMETRIES, aggregate, bootstrap_ci, iqm_ci, paper_reference, snapshot_aggregate
 
 
 def test_iqm_trims_a_quarter_at_each_end():
@@ -33,6 +33,16 @@ def test_aggregate_means_iqm_and_global():
     assert agg["hard"]["seeds"] == 5 and agg["global_success_rate"] == 0.8 and agg["global_success_iqm"] == 1.0
     lo, hi = agg["hard"]["success_rate_iqm_ci95"]
     assert lo <= 1.0 <= hi
+
+
+def test_snapshot_aggregate_scores_each_seed_by_its_snapshot_mean():
+    seeds = {f"seed{i}": {"snapshots": [{}] * (i + 1), "hard_mean": h, "generalization_mean": 0.5}
+             for i, h in enumerate([0.0, 1.0, 1.0, 1.0, 1.0])}
+    agg = snapshot_aggregate({"seeds": seeds, "last_episodes": 5000, "episodes": 200})
+    assert agg["hard"]["success_rate"] == 0.8 and agg["hard"]["success_rate_iqm"] == 1.0 and agg["hard"]["seeds"] == 5
+    assert agg["generalization"]["success_rate_iqm_ci95"] == [0.5, 0.5]
+    assert agg["snapshots_per_seed"] == {"seed0": 1, "seed1": 2, "seed2": 3, "seed3": 4, "seed4": 5}
+    assert agg["last_episodes"] == 5000 and agg["episodes_per_snapshot"] == 200
 
 
 def test_paper_reference_is_the_printed_table():

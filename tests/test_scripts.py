@@ -63,6 +63,12 @@ def test_robustness_script_writes_a_grid_and_a_figure(tiny_results, tmp_path):
 
 
 def test_make_figures_regenerates_tables_and_figures(tiny_results):
+    # a hand-made snapshot score (scripts/score_snapshots.py's format) is reported beside the final policies
+    snap = lambda h, g: {"episodes": 10, "hard": h, "generalization": g}  # noqa: E731
+    seeds = {"seed0": {"snapshots": [snap(1.0, 0.5), snap(0.0, 0.5)], "hard_mean": 0.5, "generalization_mean": 0.5},
+             "seed1": {"snapshots": [snap(1.0, 0.0)], "hard_mean": 1.0, "generalization_mean": 0.0}}
+    (tiny_results / "runs" / "full" / "snapshots_eval.json").write_text(
+        json.dumps({"seeds": seeds, "last_episodes": 10, "episodes": 4}))
     r = _py("scripts/make_figures.py", "--episodes", "4", "--results", str(tiny_results))
     assert r.returncode == 0, r.stderr[-2000:]
     table = json.loads((tiny_results / "table2.json").read_text())
@@ -70,7 +76,10 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert agg["hard"]["seeds"] == 2 and agg["hard"]["episodes_per_seed"] == 4
     assert set(table["controllers"]) == {"waypoint", "apf", "random"}
     assert table["controllers"]["waypoint"]["hard"]["success_rate"] == 1.0
-    assert "| full | 2 |" in (tiny_results / "table2.md").read_text()
+    md = (tiny_results / "table2.md").read_text()
+    assert "| full | 2 |" in md
+    assert table["variants"]["full"]["snapshots"]["hard"]["success_rate"] == 0.75
+    assert "## Final policies against their last snapshots" in md and "| full | 2 | last 10 (1–2) |" in md
     assert (tiny_results / "figures" / "fig3_success.png").is_file()
     assert (tiny_results / "figures" / "learning_curves.png").is_file()
     assert (tiny_results / "figures" / "q_values.png").is_file()
