@@ -1,5 +1,8 @@
 # No PER: uniform replay.
 inherit: paper.yaml
 name: no_per
+# A policy snapshot every 10 chunks (≈ 600 episodes), for scoring the last 5k episodes' snapshots (issue 20
+# item 3); snapshots change no training bit. Seeds 0–2 were trained before this line, seeds 3–4 with it.
+snapshot_every: 10
 replay:
   prioritized: false
