@@ -2,8 +2,8 @@
 """Score a run's policy snapshots over its last episodes, so that one lucky or unlucky final checkpoint cannot
 decide a row (issue 20 item 3): `<run>/snapshots_eval.json`.
 
-    python scripts/score_snapshots.py --run results/runs/full_lr_quarter --snapshots /work/runs/full_lr_quarter \
-        --last-episodes 5000 --episodes 200
+    python scripts/score_snapshots.py --run results/runs/full_lr_quarter --snapshots /work/runs/full_lr_quarter/seeds0-2 \
+        --snapshots /work/runs/full_lr_quarter/seeds3-4 --last-episodes 5000 --episodes 200
 
 For every seed, the snapshots `seed<k>/snapshots/ep<E>.msgpack` with E ≥ (the seed's final episode count −
 `--last-episodes`) are rolled out greedily on Hard and fresh geometries with the evaluation key (the same
@@ -40,7 +40,16 @@ def snapshot_files(snap_dir: Path, last_from: int) -> list[tuple[int, Path]]:
     return found
 
 
-def score_run(run: Path, snapshots: Path, last_episodes: int, episodes: int, key: int) -> dict:
+def snapshot_dir(seed: str, roots: list[Path]) -> Path:
+    """`<root>/<seed>/snapshots` of the first root that has it (a run trained in legs keeps each leg's
+    snapshots in its own folder)."""
+    for root in roots:
+        if (root / seed / "snapshots").is_dir():
+            return root / seed / "snapshots"
+    raise ValueError(f"no {seed}/snapshots/ under --snapshots {', '.join(map(str, roots))}")
+
+
+def score_run(run: Path, snapshots: list[Path], last_episodes: int, episodes: int, key: int) -> dict:
     import jax
 
     import lfjax
@@ -52,9 +61,10 @@ def score_run(run: Path, snapshots: Path, last_episodes: int, episodes: int, key
     out: dict = {}
     for seed_dir in seeds:
         final = final_episodes(seed_dir)
-        files = snapshot_files(snapshots / seed_dir.name / "snapshots", final - last_episodes)
+        snap_dir = snapshot_dir(seed_dir.name, snapshots)
+        files = snapshot_files(snap_dir, final - last_episodes)
         if not files:
-            raise ValueError(f"{snapshots / seed_dir.name / 'snapshots'}: no snapshot at or after episode "
+            raise ValueError(f"{snap_dir}: no snapshot at or after episode "
                              f"{final - last_episodes} (train with snapshot_every > 0)")
         policies = [lfjax.load_policy(f) for _, f in files]
         scores = {g: [m["success_rate"] for m in evaluate_many(policies, g, episodes, jax.random.PRNGKey(key))]
@@ -73,7 +83,8 @@ def score_run(run: Path, snapshots: Path, last_episodes: int, episodes: int, key
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", required=True, help="the variant directory (seed<k>/log.jsonl; the JSON goes here)")
-    ap.add_argument("--snapshots", default=None, help="where seed<k>/snapshots/ are (default: --run)")
+    ap.add_argument("--snapshots", action="append", default=None,
+                    help="a folder holding seed<k>/snapshots/; repeat it for a run trained in legs (default: --run)")
     ap.add_argument("--last-episodes", type=int, default=5000)
     ap.add_argument("--episodes", type=int, default=200, help="episodes per geometry and snapshot")
     ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
@@ -87,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
 
         key = EVAL_KEY if args.key is None else args.key
         t0 = time.time()
-        res = score_run(run, Path(args.snapshots) if args.snapshots else run, args.last_episodes, args.episodes, key)
+        roots = [Path(d) for d in args.snapshots] if args.snapshots else [run]
+        res = score_run(run, roots, args.last_episodes, args.episodes, key)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -4,10 +4,12 @@
 #
 #   nohup scripts/train_queue.sh vanilla_dqn no_layernorm no_curriculum > queue.nohup 2>&1 &
 #
-# Per variant: skip it if $RESULTS_DIR/<variant>/eval_all.json exists (landed); otherwise train
-# `configs/<variant>.yaml` for SEEDS into $RUNS_DIR/<variant> (with --resume if a run record is there); when every
-# seed has its summary.json (the run finished), copy the policies, logs, summaries, config and run record into
-# $RESULTS_DIR/<variant>/ and evaluate them (EVAL_EPISODES per geometry). Committing stays manual.
+# Per variant: skip it if every seed of SEEDS is landed in $RESULTS_DIR/<variant>/ (its summary.json and
+# eval_all.json are there); otherwise train `configs/<variant>.yaml` for SEEDS into $RUNS_DIR/<variant>/seeds<lo>-<hi>
+# (with --resume if a run record is there); when every seed has its summary.json (the run finished), copy the
+# policies, logs, summaries, config and run record into $RESULTS_DIR/<variant>/ and evaluate every seed landed
+# there (EVAL_EPISODES per geometry). A later leg of more seeds (SEEDS=3..4 after 0..2) lands beside the earlier
+# ones, its config and run record as config_seeds3-4.yaml and run_seeds3-4.json. Committing stays manual.
 # Defaults: RUNS_DIR=/work/runs (checkpoints, 50–150 MB each), RESULTS_DIR=results/runs, SEEDS=0..2,
 # EVAL_EPISODES=500.
 #
@@ -30,15 +32,25 @@ seed_dirs() {  # the seed<k> folders a finished run must hold, from SEEDS like 0
   for ((k = lo; k <= hi; k++)); do echo "seed$k"; done
 }
 
+LEG="seeds${SEEDS%..*}-${SEEDS#*..}"  # this leg's run folder under $RUNS_DIR/<variant>/
+
 finished() {  # $1 = run dir: true when every seed wrote its summary.json
   local s
   for s in $(seed_dirs); do [[ -f "$1/$s/summary.json" ]] || return 1; done
 }
 
+landed() {  # $1 = variant: true when every seed of SEEDS is landed and evaluated after it landed
+  local s d="$RESULTS_DIR/$1"
+  for s in $(seed_dirs); do [[ -f "$d/$s/summary.json" && "$d/eval_all.json" -nt "$d/$s/summary.json" ]] || return 1; done
+}
+
 land() {  # $1 = variant
-  local src="$RUNS_DIR/$1" dst="$RESULTS_DIR/$1" s
+  local src="$RUNS_DIR/$1/$LEG" dst="$RESULTS_DIR/$1" s tag=""
   mkdir -p "$dst"
-  cp "$src/config.yaml" "$src/run.json" "$dst/"
+  # an earlier leg's record stays run.json; this leg's goes beside it
+  [[ -f "$dst/run.json" ]] && tag="_$LEG"
+  cp "$src/config.yaml" "$dst/config$tag.yaml"
+  cp "$src/run.json" "$dst/run$tag.json"
   for s in $(seed_dirs); do
     mkdir -p "$dst/$s"
     cp "$src/$s/policy.msgpack" "$src/$s/log.jsonl" "$src/$s/summary.json" "$dst/$s/"
@@ -47,9 +59,9 @@ land() {  # $1 = variant
 }
 
 for v in "$@"; do
-  if [[ -f "$RESULTS_DIR/$v/eval_all.json" ]]; then say "$v: landed already, skipped"; continue; fi
+  if landed "$v"; then say "$v ($LEG): landed already, skipped"; continue; fi
   if [[ -f "$RUNS_DIR/STOP" ]]; then say "STOP present: not starting $v"; exit 0; fi
-  out="$RUNS_DIR/$v"
+  out="$RUNS_DIR/$v/$LEG"
   if ! finished "$out"; then
     resume=()
     [[ -f "$out/run.json" ]] && resume=(--resume)

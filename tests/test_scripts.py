@@ -147,6 +147,17 @@ def test_snapshots_and_validation_selection(tiny_results, tmp_path):
     assert scored["row"]["hard_mean"] == pytest.approx(sum(h) / 2)
 
 
+def test_score_snapshots_finds_each_legs_snapshots(tmp_path):
+    ss = _script("score_snapshots")
+    for leg, seed in (("legA", "seed0"), ("legB", "seed1"), ("legB", "seed0")):
+        (tmp_path / leg / seed / "snapshots").mkdir(parents=True)
+    roots = [tmp_path / "legA", tmp_path / "legB"]
+    assert ss.snapshot_dir("seed0", roots) == tmp_path / "legA" / "seed0" / "snapshots"  # the first root wins
+    assert ss.snapshot_dir("seed1", roots) == tmp_path / "legB" / "seed1" / "snapshots"
+    with pytest.raises(ValueError, match="no seed2/snapshots/"):
+        ss.snapshot_dir("seed2", roots)
+
+
 def test_train_queue_trains_lands_and_skips(tmp_path):
     """scripts/train_queue.sh: trains a variant, lands it with its evaluation, skips it once landed, and starts
     nothing new once STOP exists."""
@@ -163,7 +174,15 @@ def test_train_queue_trains_lands_and_skips(tmp_path):
     assert {p.name for p in (landed / "seed0").iterdir()} == {"policy.msgpack", "log.jsonl", "summary.json"}
     assert json.loads((landed / "run.json").read_text())["command"].endswith("--no-progress --eval-episodes 0")
     assert json.loads((landed / "eval_all.json").read_text())["results"]["seed0"]["hard"]["num_episodes"] == 3
-    assert "smoke: landed already, skipped" in queue("smoke").stdout
+    assert "smoke (seeds0-0): landed already, skipped" in queue("smoke").stdout
+    # a second leg of seeds lands beside the first, with its own run record, and all seeds are evaluated
+    env["SEEDS"] = "1..1"
+    r = queue("smoke")
+    assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
+    assert json.loads((landed / "run.json").read_text())["seeds"] == [0]
+    assert json.loads((landed / "run_seeds1-1.json").read_text())["seeds"] == [1]
+    assert (landed / "config_seeds1-1.yaml").is_file() and (landed / "seed1" / "policy.msgpack").is_file()
+    assert set(json.loads((landed / "eval_all.json").read_text())["results"]) == {"seed0", "seed1"}
     (tmp_path / "runs" / "STOP").touch()
     r = queue("quick")
     assert r.returncode == 0 and "STOP present: not starting quick" in r.stdout
