@@ -4,8 +4,8 @@
 #
 #   nohup scripts/train_queue.sh vanilla_dqn no_layernorm no_curriculum > queue.nohup 2>&1 &
 #
-# Per variant: skip it if every seed of SEEDS is landed in $RESULTS_DIR/<variant>/ (its summary.json and
-# eval_all.json are there); otherwise train `configs/<variant>.yaml` for SEEDS into $RUNS_DIR/<variant>/seeds<lo>-<hi>
+# Per variant: skip it if every seed of SEEDS is landed in $RESULTS_DIR/<variant>/ (its summary.json is there
+# and eval_all.json scores it); otherwise train `configs/<variant>.yaml` for SEEDS into $RUNS_DIR/<variant>/seeds<lo>-<hi>
 # (with --resume if a run record is there); when every seed has its summary.json (the run finished), copy the
 # policies, logs, summaries, config and run record into $RESULTS_DIR/<variant>/ and evaluate every seed landed
 # there (EVAL_EPISODES per geometry). A later leg of more seeds (SEEDS=3..4 after 0..2) lands beside the earlier
@@ -39,16 +39,19 @@ finished() {  # $1 = run dir: true when every seed wrote its summary.json
   for s in $(seed_dirs); do [[ -f "$1/$s/summary.json" ]] || return 1; done
 }
 
-landed() {  # $1 = variant: true when every seed of SEEDS is landed and evaluated after it landed
-  local s d="$RESULTS_DIR/$1"
-  for s in $(seed_dirs); do [[ -f "$d/$s/summary.json" && "$d/eval_all.json" -nt "$d/$s/summary.json" ]] || return 1; done
+landed() {  # $1 = variant: true when every seed of SEEDS is landed and in its evaluation
+  local d="$RESULTS_DIR/$1"
+  finished "$d" && [[ -f "$d/eval_all.json" ]] && python -c '
+import json, sys
+results = json.load(open(sys.argv[1]))["results"]
+sys.exit(0 if all(s in results for s in sys.argv[2:]) else 1)' "$d/eval_all.json" $(seed_dirs)
 }
 
 land() {  # $1 = variant
   local src="$RUNS_DIR/$1/$LEG" dst="$RESULTS_DIR/$1" s tag=""
   mkdir -p "$dst"
   # an earlier leg's record stays run.json; this leg's goes beside it
-  [[ -f "$dst/run.json" ]] && tag="_$LEG"
+  [[ -f "$dst/run.json" ]] && ! cmp -s "$src/run.json" "$dst/run.json" && tag="_$LEG"
   cp "$src/config.yaml" "$dst/config$tag.yaml"
   cp "$src/run.json" "$dst/run$tag.json"
   for s in $(seed_dirs); do
