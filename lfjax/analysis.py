@@ -1,8 +1,8 @@
 """Aggregating evaluation results across seeds, and the paper's reference numbers.
 
-Per row of Table 2 and per geometry: the mean over seeds with a 95% percentile bootstrap interval across
-seeds, and the interquartile mean (IQM) with rliable's stratified-bootstrap 95% interval (Agarwal et al. 2021),
-which one lucky or unlucky seed moves less than the mean. `snapshot_aggregate` does the same for a row's
+Per row of Table 2 and per geometry: the mean over seeds and the interquartile mean (IQM), which one lucky or
+unlucky seed moves less than the mean, each with rliable's stratified-bootstrap 95% interval across seeds
+(Agarwal et al. 2021). `snapshot_aggregate` does the same for a row's
 last policy snapshots (`scripts/score_snapshots.py`), so that one lucky or unlucky final checkpoint cannot
 decide a row. `performance_profiles` gives, per row, the fraction of (seed, geometry) runs whose success
 exceeds each threshold τ, with bootstrap bands.
@@ -26,29 +26,34 @@ def paper_reference() -> dict:
     return json.loads(PAPER_FILE.read_text())["rows"]
 
 
-def bootstrap_ci(values: list[float], n: int = 10_000, seed: int = 0) -> list[float] | None:
-    """95% percentile bootstrap interval of the mean across seeds (None without values)."""
+def _interval(scores: np.ndarray, aggregate_fn, reps: int, seed: int) -> tuple[float, list[float]]:
+    """A point estimate of `aggregate_fn` over `scores` [runs, tasks] and its 95% percentile interval from
+    rliable's stratified bootstrap (runs resampled within each task)."""
+    from rliable import library as rly
+
+    point, interval = rly.get_interval_estimates(
+        {"row": scores}, lambda x: np.array([aggregate_fn(x)]), method="percentile", reps=reps,
+        random_state=np.random.RandomState(seed))
+    return float(point["row"][0]), [float(interval["row"][0][0]), float(interval["row"][1][0])]
+
+
+def mean_ci(values: list[float], reps: int = 5_000, seed: int = 0) -> list[float] | None:
+    """95% interval of the mean across seeds, rliable's stratified bootstrap (None without values)."""
+    from rliable import metrics
+
     v = np.asarray([x for x in values if x is not None], float)
     if v.size == 0:
         return None
-    if v.size == 1:
-        return [float(v[0]), float(v[0])]
-    rng = np.random.default_rng(seed)
-    means = rng.choice(v, size=(n, v.size), replace=True).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+    return _interval(v.reshape(-1, 1), metrics.aggregate_mean, reps, seed)[1]
 
 
 def iqm_ci(scores: np.ndarray, reps: int = 5_000, seed: int = 0) -> tuple[float, list[float]]:
     """IQM of `scores` [runs, tasks] and its stratified-bootstrap 95% interval (rliable; runs resampled within
     each task). With fewer than 4 runs the IQM trims nothing useful, but the numbers stay defined."""
-    from rliable import library as rly
     from rliable import metrics
 
     scores = np.asarray(scores, float).reshape(len(scores), -1)  # [runs, tasks]
-    point, interval = rly.get_interval_estimates(
-        {"row": scores}, lambda x: np.array([metrics.aggregate_iqm(x)]), method="percentile", reps=reps,
-        random_state=np.random.RandomState(seed))
-    return float(point["row"][0]), [float(interval["row"][0][0]), float(interval["row"][1][0])]
+    return _interval(scores, metrics.aggregate_iqm, reps, seed)
 
 
 def aggregate(per_seed: dict[str, dict]) -> dict:
@@ -61,7 +66,7 @@ def aggregate(per_seed: dict[str, dict]) -> dict:
         for k in RATE_KEYS:
             vals = [r[k] for r in rows if r[k] is not None]
             out[k] = float(np.mean(vals)) if vals else None
-            out[k + "_ci95_seeds"] = bootstrap_ci(vals)
+            out[k + "_ci95_seeds"] = mean_ci(vals)
         out["success_rate_iqm"], out["success_rate_iqm_ci95"] = iqm_ci(np.array([r["success_rate"] for r in rows]))
         agg[g] = out
     agg["global_success_rate"] = float(np.mean([agg[g]["success_rate"] for g in GEOMETRIES]))
@@ -81,7 +86,7 @@ def snapshot_aggregate(snapshots_eval: dict) -> dict:
         means = [d[f"{g}_mean"] for d in seeds.values()]  # [seeds]
         iqm, iqm_ci95 = iqm_ci(np.array(means))
         out[g] = {"seeds": len(means), "success_rate": float(np.mean(means)),
-                  "success_rate_ci95_seeds": bootstrap_ci(means), "success_rate_iqm": iqm,
+                  "success_rate_ci95_seeds": mean_ci(means), "success_rate_iqm": iqm,
                   "success_rate_iqm_ci95": iqm_ci95}
     return out
 
@@ -96,5 +101,5 @@ def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps:
     return rly.create_performance_profile({k: np.asarray(v, float) for k, v in per_row.items()}, taus, reps=reps)
 
 
-__all__ = ["GEOMETRIES", "aggregate", "bootstrap_ci", "iqm_ci", "paper_reference", "performance_profiles",
+__all__ = ["GEOMETRIES", "aggregate", "iqm_ci", "mean_ci", "paper_reference", "performance_profiles",
            "snapshot_aggregate"]

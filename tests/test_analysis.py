@@ -1,8 +1,9 @@
 """lfjax.analysis: IQM with rliable's interval, the bootstrap of the mean, aggregation, the paper's numbers."""
 
 import numpy as np
+import pytest
 
-from lfjax.analysis import GEOMETRIES, aggregate, bootstrap_ci, iqm_ci, paper_reference, snapshot_aggregate
+from lfjax.analysis import GEOMETRIES, aggregate, iqm_ci, mean_ci, paper_reference, snapshot_aggregate
 
 
 def test_iqm_trims_a_quarter_at_each_end():
@@ -13,10 +14,13 @@ def test_iqm_trims_a_quarter_at_each_end():
     assert iqm_ci(np.array([0.2, 0.9, 0.4]), seed=3) == iqm_ci(np.array([0.2, 0.9, 0.4]), seed=3)  # seeded
 
 
-def test_bootstrap_ci_of_the_mean():
-    assert bootstrap_ci([]) is None and bootstrap_ci([0.7]) == [0.7, 0.7]
-    lo, hi = bootstrap_ci([0.0, 0.5, 1.0])
+def test_mean_ci_of_the_mean():
+    assert mean_ci([]) is None and mean_ci([0.7]) == [0.7, 0.7] and mean_ci([0.2, None, 0.2]) == [0.2, 0.2]
+    lo, hi = mean_ci([0.0, 0.5, 1.0])
     assert 0.0 <= lo < 0.5 < hi <= 1.0
+    # One failed seed of five: a resample holds k ~ Binomial(5, 0.2) failures, P(k ≥ 3) = 5.8%, P(k ≥ 4) = 0.7%,
+    # so the mean's 2.5% quantile is at k = 3, 1 − 3/5 = 0.4 (the IQM's would be 1 − 2/3).
+    assert mean_ci([0.0, 1.0, 1.0, 1.0, 1.0]) == pytest.approx([0.4, 1.0])
 
 
 def _metrics(success: float) -> dict:
