@@ -118,6 +118,8 @@ def main() -> None:
         p.name for p in runs.glob("*") if p.is_dir() and p.name not in known) if runs.is_dir() else []
     if args.variants:
         variants = [v for v in variants if v in args.variants.split(",")]
+    # Platoon leaders solve another task (N followers, its own success mode): results/platoon/ scores them.
+    variants = [v for v in variants if _num_followers(runs / v) == 1]
     table = {"variants": {}, "controllers": {}, "paper": paper_reference(), "episodes": args.episodes,
              "command": f"python scripts/make_figures.py --episodes {args.episodes}"
                         + (f" --results {args.results}" if Path(args.results) != ROOT / "results" else ""),
@@ -157,6 +159,14 @@ def main() -> None:
     (RESULTS / "table2.md").write_text(render_markdown(table))
     draw_figures(table, logs)
     print((RESULTS / "table2.md").read_text())
+
+
+def _num_followers(run: Path) -> int:
+    """env.num_followers of the run's resolved config (1 without a config)."""
+    import yaml
+
+    cfg = run / "config.yaml"
+    return int((yaml.safe_load(cfg.read_text()) or {}).get("env", {}).get("num_followers", 1)) if cfg.is_file() else 1
 
 
 def _pct(x, ci=None) -> str:

@@ -69,12 +69,16 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
              "seed1": {"snapshots": [snap(1.0, 0.0)], "hard_mean": 1.0, "generalization_mean": 0.0}}
     (tiny_results / "runs" / "full" / "snapshots_eval.json").write_text(
         json.dumps({"seeds": seeds, "last_episodes": 10, "episodes": 4}))
+    platoon = tiny_results / "runs" / "platoon_leader"  # another task: left to results/platoon/
+    (platoon / "seed0").mkdir(parents=True)
+    shutil.copy(tiny_results / "runs" / "full" / "seed0" / "policy.msgpack", platoon / "seed0")
+    (platoon / "config.yaml").write_text("env:\n  num_followers: 3\n")
     r = _py("scripts/make_figures.py", "--episodes", "4", "--results", str(tiny_results))
     assert r.returncode == 0, r.stderr[-2000:]
     table = json.loads((tiny_results / "table2.json").read_text())
     agg = table["variants"]["full"]["aggregate"]
     assert agg["hard"]["seeds"] == 2 and agg["hard"]["episodes_per_seed"] == 4
-    assert set(table["controllers"]) == {"waypoint", "apf", "random"}
+    assert set(table["controllers"]) == {"waypoint", "apf", "random"} and set(table["variants"]) == {"full"}
     assert table["controllers"]["waypoint"]["hard"]["success_rate"] == 1.0
     md = (tiny_results / "table2.md").read_text()
     assert "| full | 2 |" in md
