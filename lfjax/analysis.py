@@ -11,6 +11,7 @@ exceeds each threshold τ, with bootstrap bands.
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +32,11 @@ def _interval(scores: np.ndarray, aggregate_fn, reps: int, seed: int) -> tuple[f
     rliable's stratified bootstrap (runs resampled within each task)."""
     from rliable import library as rly
 
-    point, interval = rly.get_interval_estimates(
-        {"row": scores}, lambda x: np.array([aggregate_fn(x)]), method="percentile", reps=reps,
-        random_state=np.random.RandomState(seed))
+    with warnings.catch_warnings():  # arch (under rliable) deprecates the RandomState that makes this seeded
+        warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
+        point, interval = rly.get_interval_estimates(
+            {"row": scores}, lambda x: np.array([aggregate_fn(x)]), method="percentile", reps=reps,
+            random_state=np.random.RandomState(seed))
     return float(point["row"][0]), [float(interval["row"][0][0]), float(interval["row"][1][0])]
 
 
