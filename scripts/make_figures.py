@@ -24,10 +24,12 @@ from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_p
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 # Every run of the paper's protocol, in table order.
-ORDER = ["full", "full_beta1", "no_dueling", "no_dueling_beta1", "no_per", "no_stacking", "no_golden_ratio",
+ORDER = ["full", "full_beta1", "full_lr_quarter", "no_dueling", "no_dueling_beta1", "no_per", "no_stacking", "no_golden_ratio",
          "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm", "no_curriculum", "full_goal_target"]
 # Protocol runs that are not rows of the paper: experiments that test an explanation of a paper row.
 DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule what breaks it?",
+              "full_lr_quarter": "Full with Adam's lr at a quarter (1.25e-4), as Schaul et al. ran PER: is it the β "
+                                 "bias or the step size?",
               "no_dueling_beta1": "No Dueling with β = 1 throughout: the plain head against full_beta1's dueling head",
               "vanilla_dqn_no_layernorm": "vanilla DQN without LayerNorm: is our LayerNorm trunk why vanilla DQN "
                                           "beats the paper's?"}
@@ -146,7 +148,7 @@ def main() -> None:
         table["controllers"][c] = evaluate_cached(c, make, "controller", args.episodes)
     # The PER claim: episodes to the reward plateau, with and without PER.
     per_claim = {}
-    for v in ("full", "full_beta1", "no_per"):
+    for v in ("full", "full_beta1", "full_lr_quarter", "no_per"):
         if v in logs:
             per_claim[v] = {s: plateau_episode(lg) for s, lg in logs[v].items()}
     table["per_plateau_episodes"] = per_claim
