@@ -15,6 +15,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import scipy.stats
 
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
 RATE_KEYS = ("success_rate", "collision_rate", "timeout_rate", "collision_leader_rate", "collision_follower_rate",
@@ -27,54 +28,71 @@ def paper_reference() -> dict:
     return json.loads(PAPER_FILE.read_text())["rows"]
 
 
-def _interval(scores: np.ndarray, aggregate_fn, reps: int, seed: int) -> tuple[float, list[float]]:
-    """A point estimate of `aggregate_fn` over `scores` [runs, tasks] and its 95% percentile interval from
-    rliable's stratified bootstrap (runs resampled within each task)."""
+def _intervals(scores: np.ndarray, aggregate_fn, reps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A vector-valued aggregate over `scores` [runs, tasks]: its point estimate [K] and 95% percentile interval
+    [2, K] from rliable's stratified bootstrap (runs resampled within each task). One call bootstraps every
+    component at once: rliable's cost is a Python loop over the resamples, not the aggregate."""
     from rliable import library as rly
 
     with warnings.catch_warnings():  # arch (under rliable) deprecates the RandomState that makes this seeded
         warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
         point, interval = rly.get_interval_estimates(
-            {"row": scores}, lambda x: np.array([aggregate_fn(x)]), method="percentile", reps=reps,
+            {"row": np.asarray(scores, float)}, aggregate_fn, method="percentile", reps=reps,
             random_state=np.random.RandomState(seed))
-    return float(point["row"][0]), [float(interval["row"][0][0]), float(interval["row"][1][0])]
+    return np.asarray(point["row"], float), np.asarray(interval["row"], float)
+
+
+def _column_means(x: np.ndarray) -> np.ndarray:
+    return x.mean(axis=0)  # [runs, K] → [K]
+
+
+def _column_iqms_and_iqm(x: np.ndarray) -> np.ndarray:
+    """[runs, tasks] → each task's IQM over runs, then the IQM over all (run, task) scores: [tasks + 1]."""
+    from rliable import metrics
+
+    return np.append(scipy.stats.trim_mean(x, proportiontocut=0.25, axis=0), metrics.aggregate_iqm(x))
 
 
 def mean_ci(values: list[float], reps: int = 5_000, seed: int = 0) -> list[float] | None:
     """95% interval of the mean across seeds, rliable's stratified bootstrap (None without values)."""
-    from rliable import metrics
-
     v = np.asarray([x for x in values if x is not None], float)
     if v.size == 0:
         return None
-    return _interval(v.reshape(-1, 1), metrics.aggregate_mean, reps, seed)[1]
+    return _intervals(v.reshape(-1, 1), _column_means, reps, seed)[1][:, 0].tolist()
 
 
 def iqm_ci(scores: np.ndarray, reps: int = 5_000, seed: int = 0) -> tuple[float, list[float]]:
     """IQM of `scores` [runs, tasks] and its stratified-bootstrap 95% interval (rliable; runs resampled within
     each task). With fewer than 4 runs the IQM trims nothing useful, but the numbers stay defined."""
-    from rliable import metrics
-
     scores = np.asarray(scores, float).reshape(len(scores), -1)  # [runs, tasks]
-    return _interval(scores, metrics.aggregate_iqm, reps, seed)
+    point, interval = _intervals(scores, _column_iqms_and_iqm, reps, seed)
+    return float(point[-1]), interval[:, -1].tolist()
 
 
-def aggregate(per_seed: dict[str, dict]) -> dict:
+def aggregate(per_seed: dict[str, dict], reps: int = 5_000, seed: int = 0) -> dict:
     """Per geometry: mean and bootstrap interval across seeds of every rate, and the IQM of success with its
-    stratified-bootstrap interval; over all four geometries: mean success and its IQM (geometries as tasks)."""
+    stratified-bootstrap interval; over all four geometries: mean success and its IQM (geometries as tasks).
+    Every interval comes from rliable; the metrics every seed has share one bootstrap call, and so do the IQMs."""
+    seeds = list(per_seed.values())
+    columns = [(g, k) for g in GEOMETRIES for k in RATE_KEYS]
+    values = {c: [m[c[0]][c[1]] for m in seeds] for c in columns}
+    complete = [c for c in columns if None not in values[c]]  # e.g. time to goal is None where no episode succeeded
+    grid = np.array([values[c] for c in complete]).T  # [seeds, K]
+    interval = _intervals(grid, _column_means, reps, seed)[1] if complete else np.zeros((2, 0))
+    ci = {c: interval[:, i].tolist() for i, c in enumerate(complete)}
+    success = np.array([values[(g, "success_rate")] for g in GEOMETRIES], float).T  # [seeds, 4]
+    iqm_point, iqm_interval = _intervals(success, _column_iqms_and_iqm, reps, seed)
     agg = {}
-    for g in GEOMETRIES:
-        rows = [m[g] for m in per_seed.values()]
-        out = {"seeds": len(rows), "episodes_per_seed": rows[0]["num_episodes"]}
+    for j, g in enumerate(GEOMETRIES):
+        out = {"seeds": len(seeds), "episodes_per_seed": seeds[0][g]["num_episodes"]}
         for k in RATE_KEYS:
-            vals = [r[k] for r in rows if r[k] is not None]
+            vals = [x for x in values[(g, k)] if x is not None]
             out[k] = float(np.mean(vals)) if vals else None
-            out[k + "_ci95_seeds"] = mean_ci(vals)
-        out["success_rate_iqm"], out["success_rate_iqm_ci95"] = iqm_ci(np.array([r["success_rate"] for r in rows]))
+            out[k + "_ci95_seeds"] = ci[(g, k)] if (g, k) in ci else mean_ci(vals, reps, seed)
+        out["success_rate_iqm"], out["success_rate_iqm_ci95"] = float(iqm_point[j]), iqm_interval[:, j].tolist()
         agg[g] = out
     agg["global_success_rate"] = float(np.mean([agg[g]["success_rate"] for g in GEOMETRIES]))
-    grid = np.array([[m[g]["success_rate"] for g in GEOMETRIES] for m in per_seed.values()])  # [seeds, 4]
-    agg["global_success_iqm"], agg["global_success_iqm_ci95"] = iqm_ci(grid)
+    agg["global_success_iqm"], agg["global_success_iqm_ci95"] = float(iqm_point[-1]), iqm_interval[:, -1].tolist()
     return agg
 
 

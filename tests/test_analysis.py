@@ -31,10 +31,19 @@ def _metrics(success: float) -> dict:
 
 
 def test_aggregate_means_iqm_and_global():
-    per_seed = {f"seed{i}": {g: _metrics(s) for g in GEOMETRIES} for i, s in enumerate([0.0, 1.0, 1.0, 1.0, 1.0])}
+    success = {g: [0.0, 1.0, 1.0, 1.0, 1.0] for g in GEOMETRIES} | {"generalization": [0.0, 0.0, 0.0, 1.0, 1.0]}
+    per_seed = {f"seed{i}": {g: _metrics(success[g][i]) for g in GEOMETRIES} for i in range(5)}
     agg = aggregate(per_seed)
     assert agg["hard"]["success_rate"] == 0.8 and agg["hard"]["success_rate_iqm"] == 1.0
-    assert agg["hard"]["seeds"] == 5 and agg["global_success_rate"] == 0.8 and agg["global_success_iqm"] == 1.0
+    assert agg["generalization"]["success_rate"] == 0.4 and agg["generalization"]["success_rate_iqm"] == pytest.approx(1 / 3)
+    # global: the mean of the four geometries' means; the IQM over all 20 (seed, geometry) scores, 6 of them 0,
+    # so the middle ten hold one 0
+    assert agg["hard"]["seeds"] == 5 and agg["global_success_rate"] == pytest.approx(0.7)
+    assert agg["global_success_iqm"] == pytest.approx(0.9)
+    # every interval is rliable's: the mean's as in test_mean_ci_of_the_mean, here from one call over all metrics
+    assert agg["hard"]["success_rate_ci95_seeds"] == pytest.approx([0.4, 1.0])
+    assert agg["medium"]["collision_rate_ci95_seeds"] == pytest.approx([0.0, 0.6])
+    assert agg["easy"]["time_to_goal_mean"] == 17.0 and agg["easy"]["time_to_goal_mean_ci95_seeds"] == [17.0, 17.0]
     lo, hi = agg["hard"]["success_rate_iqm_ci95"]
     assert lo <= 1.0 <= hi
 
