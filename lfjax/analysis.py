@@ -15,7 +15,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import scipy.stats
 
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
 RATE_KEYS = ("success_rate", "collision_rate", "timeout_rate", "collision_leader_rate", "collision_follower_rate",
@@ -46,11 +45,17 @@ def _column_means(x: np.ndarray) -> np.ndarray:
     return x.mean(axis=0)  # [runs, K] → [K]
 
 
+def _column_iqms(x: np.ndarray) -> np.ndarray:
+    """[runs, K] → each column's interquartile mean, [K]: rliable's `aggregate_iqm` (scipy's `trim_mean` with
+    a quarter cut at each end) as a sort and a slice, ≈ 20× cheaper per resample."""
+    n = x.shape[0]
+    cut = int(0.25 * n)
+    return np.sort(x, axis=0)[cut:n - cut].mean(axis=0)
+
+
 def _column_iqms_and_iqm(x: np.ndarray) -> np.ndarray:
     """[runs, tasks] → each task's IQM over runs, then the IQM over all (run, task) scores: [tasks + 1]."""
-    from rliable import metrics
-
-    return np.append(scipy.stats.trim_mean(x, proportiontocut=0.25, axis=0), metrics.aggregate_iqm(x))
+    return np.append(_column_iqms(x), _column_iqms(x.reshape(-1, 1)))
 
 
 def mean_ci(values: list[float], reps: int = 5_000, seed: int = 0) -> list[float] | None:

@@ -6,6 +6,18 @@ import pytest
 from lfjax.analysis import GEOMETRIES, aggregate, iqm_ci, mean_ci, paper_reference, snapshot_aggregate
 
 
+def test_column_iqms_are_rliables_iqm():
+    from rliable import metrics
+
+    from lfjax.analysis import _column_iqms
+
+    rng = np.random.default_rng(0)
+    for runs, tasks in ((1, 1), (3, 4), (5, 1), (8, 3), (11, 2)):
+        x = rng.random((runs, tasks))
+        assert np.allclose(_column_iqms(x), [metrics.aggregate_iqm(x[:, j]) for j in range(tasks)])
+        assert np.isclose(_column_iqms(x.reshape(-1, 1))[0], metrics.aggregate_iqm(x))
+
+
 def test_iqm_trims_a_quarter_at_each_end():
     iqm, (lo, hi) = iqm_ci(np.arange(8.0))  # trims 0, 1 and 6, 7 → mean of 2..5
     assert iqm == 3.5 and lo <= iqm <= hi
