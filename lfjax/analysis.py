@@ -10,8 +10,8 @@ exceeds each threshold τ, with bootstrap bands.
 
 from __future__ import annotations
 
+import contextlib
 import json
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -27,17 +27,27 @@ def paper_reference() -> dict:
     return json.loads(PAPER_FILE.read_text())["rows"]
 
 
+@contextlib.contextmanager
+def _global_numpy_seed(seed: int):
+    """rliable draws its resampling indices from numpy's global generator (its `random_state` argument does not
+    reach them), so its bootstraps are seeded there; the caller's global state is put back afterwards."""
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(saved)
+
+
 def _intervals(scores: np.ndarray, aggregate_fn, reps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """A vector-valued aggregate over `scores` [runs, tasks]: its point estimate [K] and 95% percentile interval
     [2, K] from rliable's stratified bootstrap (runs resampled within each task). One call bootstraps every
     component at once: rliable's cost is a Python loop over the resamples, not the aggregate."""
     from rliable import library as rly
 
-    with warnings.catch_warnings():  # arch (under rliable) deprecates the RandomState that makes this seeded
-        warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
-        point, interval = rly.get_interval_estimates(
-            {"row": np.asarray(scores, float)}, aggregate_fn, method="percentile", reps=reps,
-            random_state=np.random.RandomState(seed))
+    with _global_numpy_seed(seed):
+        point, interval = rly.get_interval_estimates({"row": np.asarray(scores, float)}, aggregate_fn,
+                                                     method="percentile", reps=reps)
     return np.asarray(point["row"], float), np.asarray(interval["row"], float)
 
 
@@ -123,8 +133,8 @@ def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps:
     bootstrap 95% band (rliable's `create_performance_profile`)."""
     from rliable import library as rly
 
-    np.random.seed(0)  # rliable's profile bootstrap draws from numpy's global generator
-    return rly.create_performance_profile({k: np.asarray(v, float) for k, v in per_row.items()}, taus, reps=reps)
+    with _global_numpy_seed(0):
+        return rly.create_performance_profile({k: np.asarray(v, float) for k, v in per_row.items()}, taus, reps=reps)
 
 
 __all__ = ["GEOMETRIES", "aggregate", "iqm_ci", "mean_ci", "paper_reference", "performance_profiles",

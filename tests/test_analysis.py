@@ -26,6 +26,17 @@ def test_iqm_trims_a_quarter_at_each_end():
     assert iqm_ci(np.array([0.2, 0.9, 0.4]), seed=3) == iqm_ci(np.array([0.2, 0.9, 0.4]), seed=3)  # seeded
 
 
+def test_intervals_are_seeded_and_leave_numpys_global_state_alone():
+    values = [0.1, 0.5, 0.9, 0.3, 0.2]
+    first = mean_ci(values)
+    np.random.seed(123)
+    expected_draw = np.random.rand()
+    np.random.seed(123)
+    assert mean_ci(values) == first and iqm_ci(np.array(values)) == iqm_ci(np.array(values))
+    assert np.random.rand() == expected_draw  # the bootstrap did not consume the caller's global stream
+    assert mean_ci(values, seed=1) != first
+
+
 def test_mean_ci_of_the_mean():
     assert mean_ci([]) is None and mean_ci([0.7]) == [0.7, 0.7] and mean_ci([0.2, None, 0.2]) == [0.2, 0.2]
     lo, hi = mean_ci([0.0, 0.5, 1.0])
