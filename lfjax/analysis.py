@@ -2,10 +2,10 @@
 
 Per row of Table 2 and per geometry: the mean over seeds and the interquartile mean (IQM), which one lucky or
 unlucky seed moves less than the mean, each with rliable's stratified-bootstrap 95% interval across seeds
-(Agarwal et al. 2021). `snapshot_aggregate` does the same for a row's
-last policy snapshots (`scripts/score_snapshots.py`), so that one lucky or unlucky final checkpoint cannot
-decide a row. `performance_profiles` gives, per row, the fraction of (seed, geometry) runs whose success
-exceeds each threshold τ, with bootstrap bands.
+(Agarwal et al. 2021). `snapshot_aggregate` does the same for a row's last policy snapshots
+(`scripts/score_snapshots.py`), so that one lucky or unlucky final checkpoint cannot decide a row.
+`performance_profiles` gives, per row, the fraction of (seed, geometry) runs whose success exceeds each
+threshold τ, with bootstrap bands.
 """
 
 from __future__ import annotations
@@ -113,8 +113,8 @@ def aggregate(per_seed: dict[str, dict], reps: int = 5_000, seed: int = 0) -> di
 
 def snapshot_aggregate(snapshots_eval: dict) -> dict:
     """Per geometry scored by `scripts/score_snapshots.py` (Hard and fresh geometries): each seed's mean success
-    over its last snapshots, then across seeds their mean with a bootstrap interval and their IQM with rliable's
-    interval; plus the scoring window and how many snapshots each seed contributed."""
+    over its last snapshots, then across seeds their mean and their IQM, each with rliable's interval; plus the
+    scoring window and how many snapshots each seed contributed."""
     seeds = snapshots_eval["seeds"]
     out = {"last_episodes": snapshots_eval["last_episodes"], "episodes_per_snapshot": snapshots_eval["episodes"],
            "snapshots_per_seed": {s: len(d["snapshots"]) for s, d in seeds.items()}}
