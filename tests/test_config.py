@@ -44,7 +44,7 @@ def test_variants_differ_from_paper_only_where_named():
 
 def test_pqn_ablations_differ_from_pqn_only_where_named():
     pqn = to_dict(load_config("configs/pqn.yaml"))
-    expect = {"pqn_no_stacking": {"frame_stack"}, "pqn_uniform_actions": {"env.action_table"},
+    expect = {"pqn_snapshots": {"snapshot_every"}, "pqn_no_stacking": {"frame_stack"}, "pqn_uniform_actions": {"env.action_table"},
               "pqn_plain_head": {"agent.dueling"}, "pqn_no_layernorm": {"agent.layer_norm"},
               "pqn_curriculum": {"curriculum.enabled", "curriculum.phase1_end", "curriculum.phase2_end"}}
     for name, fields in expect.items():
