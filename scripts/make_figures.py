@@ -24,8 +24,9 @@ from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_p
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 # Every run of the paper's protocol, in table order.
-ORDER = ["full", "full_beta1", "full_lr_quarter", "no_dueling", "no_dueling_beta1", "no_per", "no_stacking", "no_golden_ratio",
-         "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm", "no_curriculum", "full_goal_target"]
+ORDER = ["full", "full_snapshots", "full_beta1", "full_lr_quarter", "no_dueling", "no_dueling_beta1", "no_per",
+         "no_stacking", "no_golden_ratio", "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm", "no_curriculum",
+         "full_goal_target"]
 # Protocol runs that are not rows of the paper: experiments that test an explanation of a paper row.
 DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule what breaks it?",
               "full_lr_quarter": "Full with Adam's lr at a quarter (1.25e-4), as Schaul et al. ran PER: is it the β "
@@ -34,7 +35,8 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
               "vanilla_dqn_no_layernorm": "vanilla DQN without LayerNorm: is our LayerNorm trunk why vanilla DQN "
                                           "beats the paper's?"}
 # The second learner (PQN, configs/pqn*.yaml) and the paper's ablations under it: Table 2's second block.
-PQN_ORDER = ["pqn", "pqn_snapshots", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm", "pqn_curriculum"]
+PQN_ORDER = ["pqn", "pqn_snapshots", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm",
+             "pqn_curriculum"]
 PQN_ABLATES = {"pqn": "–", "pqn_snapshots": "– (pqn retrained on another machine, a snapshot every 20 rollouts)",
                "pqn_no_stacking": "No Stacking (1 frame)", "pqn_uniform_actions": "No Golden Ratio (uniform table)",
                "pqn_plain_head": "No Dueling (plain head)", "pqn_no_layernorm": "no LayerNorm",
@@ -149,7 +151,7 @@ def main() -> None:
         table["controllers"][c] = evaluate_cached(c, make, "controller", args.episodes)
     # The PER claim: episodes to the reward plateau, with and without PER.
     per_claim = {}
-    for v in ("full", "full_beta1", "full_lr_quarter", "no_per"):
+    for v in ("full", "full_snapshots", "full_beta1", "full_lr_quarter", "no_per"):
         if v in logs:
             per_claim[v] = {s: plateau_episode(lg) for s, lg in logs[v].items()}
     table["per_plateau_episodes"] = per_claim

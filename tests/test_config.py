@@ -32,6 +32,7 @@ def test_variants_differ_from_paper_only_where_named():
         "vanilla_dqn": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update", "replay.prioritized"},
         "full_beta1": {"replay.beta_start", "snapshot_every"},
         "full_lr_quarter": {"agent.lr", "snapshot_every"},
+        "full_snapshots": {"snapshot_every"},
         "no_dueling_beta1": {"agent.dueling", "replay.beta_start"},
         "vanilla_dqn_no_layernorm": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update",
                                      "replay.prioritized", "agent.layer_norm"},
@@ -44,8 +45,9 @@ def test_variants_differ_from_paper_only_where_named():
 
 def test_pqn_ablations_differ_from_pqn_only_where_named():
     pqn = to_dict(load_config("configs/pqn.yaml"))
-    expect = {"pqn_snapshots": {"snapshot_every"}, "pqn_no_stacking": {"frame_stack"}, "pqn_uniform_actions": {"env.action_table"},
-              "pqn_plain_head": {"agent.dueling"}, "pqn_no_layernorm": {"agent.layer_norm"},
+    expect = {"pqn_snapshots": {"snapshot_every"}, "pqn_no_stacking": {"frame_stack"},
+              "pqn_uniform_actions": {"env.action_table"}, "pqn_plain_head": {"agent.dueling"},
+              "pqn_no_layernorm": {"agent.layer_norm"},
               "pqn_curriculum": {"curriculum.enabled", "curriculum.phase1_end", "curriculum.phase2_end"}}
     for name, fields in expect.items():
         diff = config_diff(pqn, to_dict(load_config(f"configs/{name}.yaml")))
