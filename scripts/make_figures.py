@@ -253,13 +253,16 @@ def render_markdown(table: dict) -> str:
                   "policy (the rows above). Last snapshots: each seed's mean over its policy snapshots in its last "
                   "training episodes (`runs/<variant>/snapshots_eval.json`, `scripts/score_snapshots.py`, the "
                   "evaluation key), so one lucky or unlucky last checkpoint cannot decide the row. Rows trained "
-                  "without snapshots are not listed.", "",
+                  "without snapshots are not listed; where only some seeds have them, the last-snapshots columns "
+                  "are over those seeds (the seeds column gives their count).", "",
                   "| variant | seeds | window: episodes (snapshots per seed) | hard: final | hard: last snapshots "
                   "| generalization: final | generalization: last snapshots |", "|---|---|---|---|---|---|---|"]
         for v in snap_rows:
             a, sn = table["variants"][v]["aggregate"], table["variants"][v]["snapshots"]
             lo, hi = min(sn["snapshots_per_seed"].values()), max(sn["snapshots_per_seed"].values())
-            lines.append(f"| {_label(v)} | {a['hard']['seeds']} | last {sn['last_episodes']} "
+            n, n_snap = a["hard"]["seeds"], sn["hard"]["seeds"]  # seeds trained before snapshots existed have none
+            seeds = n if n == n_snap else f"{n} (snapshots: {n_snap})"
+            lines.append(f"| {_label(v)} | {seeds} | last {sn['last_episodes']} "
                          f"({lo if lo == hi else f'{lo}–{hi}'}) | "
                          + " | ".join(f"{_pct(x[g]['success_rate_iqm'], x[g]['success_rate_iqm_ci95'])}"
                                       for g in ("hard", "generalization") for x in (a, sn)) + " |")

@@ -8,8 +8,10 @@ decide a row (issue 20 item 3): `<run>/snapshots_eval.json`.
 For every seed, the snapshots `seed<k>/snapshots/ep<E>.msgpack` with E ≥ (the seed's final episode count −
 `--last-episodes`) are rolled out greedily on Hard and fresh geometries with the evaluation key (the same
 episodes for every snapshot, all of a seed's snapshots in one vmapped program). The row reports, per seed, the
-mean over those snapshots, and across seeds the mean of the seed means. These are reporting numbers: nothing is
-chosen with them (selection uses the validation key, `scripts/select_policy.py`).
+mean over those snapshots, and across seeds the mean of the seed means. `--seeds 3..4` scores only those seeds
+(a row whose first seeds were trained without snapshots); Table 2 then says how many seeds its snapshots
+cover. These are reporting numbers: nothing is chosen with them (selection uses the validation key,
+`scripts/select_policy.py`).
 """
 
 from __future__ import annotations
@@ -49,15 +51,35 @@ def snapshot_dir(seed: str, roots: list[Path]) -> Path:
     raise ValueError(f"no {seed}/snapshots/ under --snapshots {', '.join(map(str, roots))}")
 
 
-def score_run(run: Path, snapshots: list[Path], last_episodes: int, episodes: int, key: int) -> dict:
+def pick_seeds(run: Path, wanted: str | None) -> list[Path]:
+    """The run's seed<k> folders with a training log; with `wanted` (`3..4`, `0,2`), exactly those seeds — for a
+    row whose earlier seeds were trained before snapshots existed."""
+    from lfjax.experiment import parse_seeds
+
+    seeds = sorted(p for p in run.glob("seed*") if (p / "log.jsonl").is_file())
+    if not seeds:
+        raise ValueError(f"--run {str(run)!r} holds no seed<k>/log.jsonl")
+    if wanted is None:
+        return seeds
+    try:
+        names = [f"seed{k}" for k in parse_seeds(wanted)]
+    except ValueError as err:
+        raise ValueError(str(err).replace("--seed ", "--seeds ", 1)) from None
+    have = {p.name: p for p in seeds}
+    missing = [n for n in names if n not in have]
+    if missing:
+        raise ValueError(f"--seeds {wanted!r}: {', '.join(missing)} not in --run {str(run)!r} (it has "
+                         f"{', '.join(sorted(have))})")
+    return [have[n] for n in names]
+
+
+def score_run(run: Path, snapshots: list[Path], last_episodes: int, episodes: int, key: int,
+              seeds: list[Path]) -> dict:
     import jax
 
     import lfjax
     from lfjax.evaluate import evaluate_many
 
-    seeds = sorted(p for p in run.glob("seed*") if (p / "log.jsonl").is_file())
-    if not seeds:
-        raise ValueError(f"--run {str(run)!r} holds no seed<k>/log.jsonl")
     out: dict = {}
     for seed_dir in seeds:
         final = final_episodes(seed_dir)
@@ -85,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--run", required=True, help="the variant directory (seed<k>/log.jsonl; the JSON goes here)")
     ap.add_argument("--snapshots", action="append", default=None,
                     help="a folder holding seed<k>/snapshots/; repeat it for a run trained in legs (default: --run)")
+    ap.add_argument("--seeds", default=None,
+                    help="score only these seeds, e.g. 3..4 (default: every seed<k> of --run)")
     ap.add_argument("--last-episodes", type=int, default=5000)
     ap.add_argument("--episodes", type=int, default=200, help="episodes per geometry and snapshot")
     ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
@@ -99,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         key = EVAL_KEY if args.key is None else args.key
         t0 = time.time()
         roots = [Path(d) for d in args.snapshots] if args.snapshots else [run]
-        res = score_run(run, roots, args.last_episodes, args.episodes, key)
+        res = score_run(run, roots, args.last_episodes, args.episodes, key, pick_seeds(run, args.seeds))
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from lfjax.analysis import snapshot_aggregate
 from lfjax.config import load_config
 from lfjax.experiment import run_experiment
 
@@ -84,6 +85,10 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert "| full | 2 |" in md
     assert table["variants"]["full"]["snapshots"]["hard"]["success_rate"] == 0.75
     assert "## Final policies against their last snapshots" in md and "| full | 2 | last 10 (1–2) |" in md
+    # a row whose first seeds were trained without snapshots says over how many seeds its snapshots are
+    table["variants"]["full"]["snapshots"] = snapshot_aggregate(
+        {"seeds": {"seed1": seeds["seed1"]}, "last_episodes": 10, "episodes": 4})
+    assert "| full | 2 (snapshots: 1) | last 10 (1) |" in _script("make_figures").render_markdown(table)
     assert (tiny_results / "figures" / "fig3_success.png").is_file()
     assert (tiny_results / "figures" / "learning_curves.png").is_file()
     assert (tiny_results / "figures" / "q_values.png").is_file()
@@ -160,6 +165,19 @@ def test_score_snapshots_finds_each_legs_snapshots(tmp_path):
     assert ss.snapshot_dir("seed1", roots) == tmp_path / "legB" / "seed1" / "snapshots"
     with pytest.raises(ValueError, match="no seed2/snapshots/"):
         ss.snapshot_dir("seed2", roots)
+
+
+def test_score_snapshots_scores_the_seeds_asked_for(tmp_path):
+    ss = _script("score_snapshots")
+    for k in range(5):
+        (tmp_path / f"seed{k}").mkdir()
+        (tmp_path / f"seed{k}" / "log.jsonl").write_text("{}\n")
+    assert [p.name for p in ss.pick_seeds(tmp_path, None)] == [f"seed{k}" for k in range(5)]
+    assert [p.name for p in ss.pick_seeds(tmp_path, "3..4")] == ["seed3", "seed4"]
+    with pytest.raises(ValueError, match=r"--seeds '4..5': seed5 not in --run"):
+        ss.pick_seeds(tmp_path, "4..5")
+    with pytest.raises(ValueError, match="--seeds must look like"):
+        ss.pick_seeds(tmp_path, "three")
 
 
 def test_train_queue_trains_lands_and_skips(tmp_path):
