@@ -37,7 +37,7 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
 # The second learner (PQN, configs/pqn*.yaml) and the paper's ablations under it: Table 2's second block.
 PQN_ORDER = ["pqn", "pqn_snapshots", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm",
              "pqn_curriculum"]
-PQN_ABLATES = {"pqn": "–", "pqn_snapshots": "– (pqn retrained on another machine, a snapshot every 20 rollouts)",
+PQN_ABLATES = {"pqn": "–", "pqn_snapshots": "– (5 vmapped seeds on the AMD machine, a snapshot every 20 rollouts)",
                "pqn_no_stacking": "No Stacking (1 frame)", "pqn_uniform_actions": "No Golden Ratio (uniform table)",
                "pqn_plain_head": "No Dueling (plain head)", "pqn_no_layernorm": "no LayerNorm",
                "pqn_curriculum": "the paper's curriculum added"}
