@@ -35,12 +35,14 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
               "vanilla_dqn_no_layernorm": "vanilla DQN without LayerNorm: is our LayerNorm trunk why vanilla DQN "
                                           "beats the paper's?"}
 # The second learner (PQN, configs/pqn*.yaml) and the paper's ablations under it: Table 2's second block.
-PQN_ORDER = ["pqn", "pqn_snapshots", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm",
-             "pqn_curriculum"]
-PQN_ABLATES = {"pqn": "–", "pqn_snapshots": "– (5 vmapped seeds on the AMD machine, a snapshot every 20 rollouts)",
-               "pqn_no_stacking": "No Stacking (1 frame)", "pqn_uniform_actions": "No Golden Ratio (uniform table)",
-               "pqn_plain_head": "No Dueling (plain head)", "pqn_no_layernorm": "no LayerNorm",
-               "pqn_curriculum": "the paper's curriculum added"}
+PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)",
+               "pqn_uniform_actions": "No Golden Ratio (uniform table)", "pqn_plain_head": "No Dueling (plain head)",
+               "pqn_no_layernorm": "no LayerNorm", "pqn_curriculum": "the paper's curriculum added"}
+# Each row retrained as 5 vmapped seeds on the AMD machine with a snapshot every 20 rollouts (issue 20 §3).
+RETRAINED = " (retrained: 5 vmapped seeds on the AMD machine, a snapshot every 20 rollouts)"
+PQN_ABLATES |= {f"{v}_snapshots": ("–" if v == "pqn" else a) + RETRAINED for v, a in list(PQN_ABLATES.items())}
+PQN_ORDER = [r for v in ("pqn", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm",
+                         "pqn_curriculum") for r in (v, f"{v}_snapshots")]
 CONTROLLERS = ("waypoint", "apf", "random")
 
 

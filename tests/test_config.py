@@ -54,6 +54,14 @@ def test_pqn_ablations_differ_from_pqn_only_where_named():
         assert {d.split(":")[0] for d in diff} - {"name"} == fields, name
 
 
+def test_snapshot_retrains_differ_from_their_row_only_in_snapshot_every():
+    # a row's snapshot retrain must train the row's program, or its snapshots score another learner
+    for path in sorted(glob.glob("configs/*_snapshots.yaml")):
+        base = path.replace("_snapshots.yaml", ".yaml")
+        diff = config_diff(to_dict(load_config(base)), to_dict(load_config(path)))
+        assert {d.split(":")[0] for d in diff} - {"name"} == {"snapshot_every"}, path
+
+
 def test_round_trip():
     cfg = load_config("configs/paper.yaml")
     assert from_dict(to_dict(cfg)) == cfg
