@@ -1,7 +1,7 @@
 # Issue 20 §3: configs/pqn_faults.yaml with a policy snapshot every 2 chunks (20 rollouts), so its row
 # is scored over the last 5k episodes' snapshots as well as the final policies. The host loop writes the
-# snapshots; training is the same program. results/runs/pqn_faults/ was trained on another machine, so
-# this is a second 5-seed measurement on the AMD machine, not the same bits.
+# snapshots; training is the same program. results/runs/pqn_faults/ was trained at an older commit
+# (46820e0, before the follower's dead-band), so this is a second 5-seed measurement, not the same bits.
 inherit: pqn_faults.yaml
 name: pqn_faults_snapshots
 snapshot_every: 2
