@@ -34,6 +34,9 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
               "no_dueling_beta1": "No Dueling with β = 1 throughout: the plain head against full_beta1's dueling head",
               "vanilla_dqn_no_layernorm": "vanilla DQN without LayerNorm: is our LayerNorm trunk why vanilla DQN "
                                           "beats the paper's?"}
+# Paper rows drawn a second time (new seeds, another machine), listed beside the first draw.
+REDRAWN = {"full_snapshots": "Full retrained: a second draw of 5 seeds on the AMD machine with a policy snapshot "
+                             "every 10 chunks (configs/full_snapshots.yaml = full.yaml + snapshot_every: 10)"}
 # The second learner (PQN, configs/pqn*.yaml) and the paper's ablations under it: Table 2's second block.
 PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)",
                "pqn_uniform_actions": "No Golden Ratio (uniform table)", "pqn_plain_head": "No Dueling (plain head)",
@@ -234,7 +237,8 @@ def render_markdown(table: dict) -> str:
     lines += ["", "Paper: Full generalization 74%; vanilla DQN 68% Easy, ≈34% global; APF 0% on passage configs.",
               "(ours): our own variants aimed at generalization (issue 4 §4; configs/<name>.yaml), not rows of the "
               "paper. Controllers: 95% Wilson interval over episodes."]
-    lines += [f"(diagnostic) {v}: {why}" for v, why in DIAGNOSTIC.items() if v in table["variants"]] + [""]
+    lines += [f"(diagnostic) {v}: {why}" for v, why in DIAGNOSTIC.items() if v in table["variants"]]
+    lines += [f"{v}: {why}" for v, why in REDRAWN.items() if v in table["variants"]] + [""]
     lines += ["## Interquartile mean across seeds (rliable)", "",
               "Success %: IQM over seeds [stratified-bootstrap 95% interval] (`lfjax.analysis.iqm_ci`, rliable); "
               "global: the four geometries as tasks. The IQM drops the best and worst quarter of seeds, so one "
