@@ -111,10 +111,13 @@ def aggregate(per_seed: dict[str, dict], reps: int = 5_000, seed: int = 0) -> di
     return agg
 
 
-def snapshot_aggregate(snapshots_eval: dict) -> dict:
+def snapshot_aggregate(snapshots_eval: dict, final_per_seed: dict[str, dict] | None = None) -> dict:
     """Per geometry scored by `scripts/score_snapshots.py` (Hard and fresh geometries): each seed's mean success
     over its last snapshots, then across seeds their mean and their IQM, each with rliable's interval; plus the
-    scoring window and how many snapshots each seed contributed."""
+    scoring window and how many snapshots each seed contributed. With `final_per_seed` (the row's final-policy
+    evaluations, `aggregate`'s input), also `final_same_seeds`: the same statistics of the final policies of
+    exactly the seeds with snapshots, so final and snapshots compare seed for seed where a row's first seeds
+    were trained without snapshots."""
     seeds = snapshots_eval["seeds"]
     out = {"last_episodes": snapshots_eval["last_episodes"], "episodes_per_snapshot": snapshots_eval["episodes"],
            "snapshots_per_seed": {s: len(d["snapshots"]) for s, d in seeds.items()}}
@@ -124,6 +127,11 @@ def snapshot_aggregate(snapshots_eval: dict) -> dict:
         out[g] = {"seeds": len(means), "success_rate": float(np.mean(means)),
                   "success_rate_ci95_seeds": mean_ci(means), "success_rate_iqm": iqm,
                   "success_rate_iqm_ci95": iqm_ci95}
+    if final_per_seed is not None:
+        final = aggregate({s: final_per_seed[s] for s in seeds})
+        out["final_same_seeds"] = {g: {k: final[g][k] for k in ("seeds", "success_rate", "success_rate_ci95_seeds",
+                                                                 "success_rate_iqm", "success_rate_iqm_ci95")}
+                                   for g in ("hard", "generalization")}
     return out
 
 

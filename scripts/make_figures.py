@@ -151,7 +151,7 @@ def main() -> None:
             table["variants"][v] = {"per_seed": per_seed, "aggregate": aggregate(per_seed)}
             snaps = runs / v / "snapshots_eval.json"
             if snaps.is_file():  # the row's last policy snapshots, scored by scripts/score_snapshots.py
-                table["variants"][v]["snapshots"] = snapshot_aggregate(json.loads(snaps.read_text()))
+                table["variants"][v]["snapshots"] = snapshot_aggregate(json.loads(snaps.read_text()), per_seed)
     for c, make in (("waypoint", WaypointController), ("apf", APFController), ("random", RandomPolicy)):
         table["controllers"][c] = evaluate_cached(c, make, "controller", args.episodes)
     # The PER claim: episodes to the reward plateau, with and without PER.
@@ -259,15 +259,17 @@ def render_markdown(table: dict) -> str:
                   "policy (the rows above). Last snapshots: each seed's mean over its policy snapshots in its last "
                   "training episodes (`runs/<variant>/snapshots_eval.json`, `scripts/score_snapshots.py`, the "
                   "evaluation key), so one lucky or unlucky last checkpoint cannot decide the row. Rows trained "
-                  "without snapshots are not listed; where only some seeds have them, the last-snapshots columns "
-                  "are over those seeds (the seeds column gives their count).", "",
+                  "without snapshots are not listed; where only some seeds have them, both columns are over those "
+                  "seeds (the seeds column: 5 of 8), so final and snapshots pair seed for seed; the tables above "
+                  "give the final policies of every seed.", "",
                   "| variant | seeds | window: episodes (snapshots per seed) | hard: final | hard: last snapshots "
                   "| generalization: final | generalization: last snapshots |", "|---|---|---|---|---|---|---|"]
         for v in snap_rows:
-            a, sn = table["variants"][v]["aggregate"], table["variants"][v]["snapshots"]
+            sn = table["variants"][v]["snapshots"]
+            a = sn["final_same_seeds"]  # the final policies of the seeds with snapshots
             lo, hi = min(sn["snapshots_per_seed"].values()), max(sn["snapshots_per_seed"].values())
-            n, n_snap = a["hard"]["seeds"], sn["hard"]["seeds"]  # seeds trained before snapshots existed have none
-            seeds = n if n == n_snap else f"{n} (snapshots: {n_snap})"
+            n, n_snap = table["variants"][v]["aggregate"]["hard"]["seeds"], sn["hard"]["seeds"]
+            seeds = n if n == n_snap else f"{n_snap} of {n}"  # seeds trained before snapshots existed have none
             lines.append(f"| {_label(v)} | {seeds} | last {sn['last_episodes']} "
                          f"({lo if lo == hi else f'{lo}–{hi}'}) | "
                          + " | ".join(f"{_pct(x[g]['success_rate_iqm'], x[g]['success_rate_iqm_ci95'])}"

@@ -79,6 +79,11 @@ def test_snapshot_aggregate_scores_each_seed_by_its_snapshot_mean():
     assert agg["generalization"]["success_rate_iqm_ci95"] == [0.5, 0.5]
     assert agg["snapshots_per_seed"] == {"seed0": 1, "seed1": 2, "seed2": 3, "seed3": 4, "seed4": 5}
     assert agg["last_episodes"] == 5000 and agg["episodes_per_snapshot"] == 200
+    # paired with the final policies of exactly the seeds with snapshots (seed5 has none: left out)
+    final = {f"seed{i}": {g: _metrics(h) for g in GEOMETRIES} for i, h in enumerate([1.0, 0.0, 0.0, 0.0, 0.0, 1.0])}
+    paired = snapshot_aggregate({"seeds": seeds, "last_episodes": 5000, "episodes": 200}, final)
+    assert paired["final_same_seeds"]["hard"]["seeds"] == 5 and paired["final_same_seeds"]["hard"]["success_rate"] == 0.2
+    assert paired["hard"] == agg["hard"] and "final_same_seeds" not in agg
 
 
 def test_paper_reference_is_the_printed_table():

@@ -85,10 +85,13 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert "| full | 2 |" in md
     assert table["variants"]["full"]["snapshots"]["hard"]["success_rate"] == 0.75
     assert "## Final policies against their last snapshots" in md and "| full | 2 | last 10 (1–2) |" in md
-    # a row whose first seeds were trained without snapshots says over how many seeds its snapshots are
+    # a row whose first seeds were trained without snapshots compares them with the same seeds' final policies
+    per_seed = table["variants"]["full"]["per_seed"]
     table["variants"]["full"]["snapshots"] = snapshot_aggregate(
-        {"seeds": {"seed1": seeds["seed1"]}, "last_episodes": 10, "episodes": 4})
-    assert "| full | 2 (snapshots: 1) | last 10 (1) |" in _script("make_figures").render_markdown(table)
+        {"seeds": {"seed1": seeds["seed1"]}, "last_episodes": 10, "episodes": 4}, per_seed)
+    seed1_final = _script("make_figures")._pct(per_seed["seed1"]["hard"]["success_rate"])
+    assert (f"| full | 1 of 2 | last 10 (1) | {seed1_final} [" in
+            _script("make_figures").render_markdown(table))
     assert (tiny_results / "figures" / "fig3_success.png").is_file()
     assert (tiny_results / "figures" / "learning_curves.png").is_file()
     assert (tiny_results / "figures" / "q_values.png").is_file()
