@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from lfjax.analysis import snapshot_aggregate
+from lfjax.analysis import aggregate, snapshot_aggregate
 from lfjax.config import load_config
 from lfjax.experiment import run_experiment
 
@@ -87,6 +87,9 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     assert "## Final policies against their last snapshots" in md and "| full | 2 | last 10 (1–2) |" in md
     # a row whose first seeds were trained without snapshots compares them with the same seeds' final policies
     per_seed = table["variants"]["full"]["per_seed"]
+    # seed0 differs from seed1, so the over-every-seed final could not pass for seed1's alone
+    per_seed["seed0"]["hard"]["success_rate"] = 0.123
+    table["variants"]["full"]["aggregate"] = aggregate(per_seed)
     table["variants"]["full"]["snapshots"] = snapshot_aggregate(
         {"seeds": {"seed1": seeds["seed1"]}, "last_episodes": 10, "episodes": 4}, per_seed)
     seed1_final = _script("make_figures")._pct(per_seed["seed1"]["hard"]["success_rate"])
