@@ -33,7 +33,7 @@ def test_variants_differ_from_paper_only_where_named():
         "full_beta1": {"replay.beta_start", "snapshot_every"},
         "full_lr_quarter": {"agent.lr", "snapshot_every"},
         "full_snapshots": {"snapshot_every"},
-        "no_dueling_beta1": {"agent.dueling", "replay.beta_start"},
+        "no_dueling_beta1": {"agent.dueling", "replay.beta_start", "snapshot_every"},
         "vanilla_dqn_no_layernorm": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update",
                                      "replay.prioritized", "agent.layer_norm"},
     }
