@@ -147,12 +147,34 @@ def test_follower_on_its_target_does_not_turn_eagerly_or_under_jit(jit):
     from lfjax.env import EnvConfig, LeaderFollowerEnv, eval_params
 
     env, params = LeaderFollowerEnv(EnvConfig()), eval_params("hard").replace(start_theta=0.7)
+    reset, step = (jax.jit(env.reset), jax.jit(env.step)) if jit else (env.reset, env.step)
     with jax.disable_jit(not jit):
-        s = env.reset(jax.random.PRNGKey(0), params)
+        s = reset(jax.random.PRNGKey(0), params)
         theta0 = float(s.follower[0, 2])
         for _ in range(5):  # τ + 1 = 5 steps on the initial pose
-            s = env.step(jax.random.PRNGKey(0), s, jnp.asarray(39), params)
+            s = step(jax.random.PRNGKey(0), s, jnp.asarray(39), params)
             assert float(s.follower[0, 2]) == theta0 and float(s.follower_errors[0, 2]) == 0.0
+
+
+def test_compiled_follower_holds_still_from_fresh_start_poses():
+    """Compiled reset and step from 300 fresh-geometry start poses (±0.5 m, ±30°): float32 residues of the
+    start chain must not turn the follower before its delayed target moves (τ steps)."""
+    from lfjax.env import EnvConfig, LeaderFollowerEnv, eval_params
+    from lfjax.env.geometry import sample_geometry
+
+    env = LeaderFollowerEnv(EnvConfig())
+    keys = jax.random.split(jax.random.PRNGKey(7), 300)
+    params = jax.vmap(sample_geometry, in_axes=(0, None, None))(keys, eval_params("hard"), 1.0)
+    reset, step = jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.step))
+    s = reset(keys, params)
+    theta0 = np.asarray(s.follower[:, 0, 2])
+    for _ in range(env.config.tau_delay):
+        s = step(keys, s, jnp.full((300,), 39), params)
+    turned = np.abs(np.asarray(s.follower[:, 0, 2]) - theta0)
+    assert turned.max() < 1e-6, f"{int((turned > 1e-6).sum())} of 300 followers turned, up to {turned.max():.3f} rad"
+
+
+def test_dead_band_edges():
     # just outside the dead-band the law is eq. 4 again
     e = fol.target_errors(jnp.asarray([0.1 - 2e-4, 0.0, 0.0]), jnp.asarray([1.0, 0.0, 0.0]), 0.9)
     assert float(e[2]) == pytest.approx(0.0) and float(e[0]) > 0

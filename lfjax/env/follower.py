@@ -30,16 +30,9 @@ HEADING_DEADBAND = 1e-4  # m
 
 
 def target_errors(follower_pose: jax.Array, delayed_leader: jax.Array, d_des: float) -> jax.Array:
-    """(e_x, e_y, e_θ) of the virtual target `d_des` behind the delayed leader, in the follower frame → [3];
-    e_θ = atan2(e_y, e_x), and 0 within `HEADING_DEADBAND` of the target."""
-    tx = delayed_leader[0] - d_des * jnp.cos(delayed_leader[2])
-    ty = delayed_leader[1] - d_des * jnp.sin(delayed_leader[2])
-    c, s = jnp.cos(follower_pose[2]), jnp.sin(follower_pose[2])
-    rx, ry = tx - follower_pose[0], ty - follower_pose[1]
-    e_x = c * rx + s * ry
-    e_y = -s * rx + c * ry
-    near = e_x * e_x + e_y * e_y < HEADING_DEADBAND * HEADING_DEADBAND
-    return jnp.stack([e_x, e_y, jnp.where(near, 0.0, jnp.arctan2(e_y, e_x))])
+    """(e_x, e_y, e_θ) of the virtual target `d_des` behind the delayed leader, in the follower frame → [3]
+    (`point_errors` of `virtual_target`)."""
+    return point_errors(follower_pose, virtual_target(delayed_leader, d_des))
 
 
 def pd_command(
@@ -75,12 +68,14 @@ def virtual_target(pose: jax.Array, d_des: float | jax.Array) -> jax.Array:
 
 
 def point_errors(follower_pose: jax.Array, target: jax.Array) -> jax.Array:
-    """(e_x, e_y, e_θ) of a target point [2] in the follower frame → [3] (as `target_errors`)."""
+    """(e_x, e_y, e_θ) of a target point [2] in the follower frame → [3]; e_θ = atan2(e_y, e_x), and 0 within
+    `HEADING_DEADBAND` of the target. The one error function of every follower law, at reset and at every step."""
     c, s = jnp.cos(follower_pose[2]), jnp.sin(follower_pose[2])
     rx, ry = target[0] - follower_pose[0], target[1] - follower_pose[1]
     e_x = c * rx + s * ry
     e_y = -s * rx + c * ry
-    return jnp.stack([e_x, e_y, jnp.arctan2(e_y, e_x)])
+    near = e_x * e_x + e_y * e_y < HEADING_DEADBAND * HEADING_DEADBAND
+    return jnp.stack([e_x, e_y, jnp.where(near, 0.0, jnp.arctan2(e_y, e_x))])
 
 
 def channel_draws(key: jax.Array, num_links: int, delay_min: jax.Array, delay_max: jax.Array,
