@@ -1,4 +1,4 @@
-# Issue 20 §2: separates PER's bias from step size. Full exactly (PER, β annealed 0.4 → 1, the curriculum),
+# A diagnostic row: separates PER's bias from step size. Full exactly (PER, β annealed 0.4 → 1, the curriculum),
 # with Adam's learning rate at a quarter of the paper's (1.25e-4 instead of 5e-4), as Schaul et al. ran PER
 # against their uniform baseline. A policy snapshot every 10 chunks (≈ 600 episodes) for scoring the last 5k
 # episodes' snapshots, not only the final policy.

@@ -4,7 +4,7 @@
 inherit: paper.yaml
 name: no_dueling_beta1
 # A policy snapshot every 10 chunks (≈ 600 episodes), so the row is scored over its last 5k episodes' snapshots
-# as well as its final policies (issue 20 item 3); snapshots change no training bit.
+# as well as its final policies; snapshots change no training bit.
 snapshot_every: 10
 agent:
   dueling: false

@@ -1,8 +1,8 @@
 # No PER: uniform replay.
 inherit: paper.yaml
 name: no_per
-# A policy snapshot every 10 chunks (≈ 600 episodes), for scoring the last 5k episodes' snapshots (issue 20
-# item 3); snapshots change no training bit. Seeds 0–2 were trained before this line, seeds 3–7 with it
+# A policy snapshot every 10 chunks (≈ 600 episodes), for scoring the last 5k episodes'
+# snapshots; snapshots change no training bit. Seeds 0–2 were trained before this line, seeds 3–7 with it
 # (seeds 5–7 were added so that five seeds have snapshots; results/runs/no_per/README.md).
 snapshot_every: 10
 replay:

@@ -1,4 +1,4 @@
-# The fast solver (issue 17): parallel Q(λ) (PQN, lfjax/agent/pqn.py) with the paper's observation, 3-frame
+# The fast solver: parallel Q(λ) (PQN, lfjax/agent/pqn.py) with the paper's observation, 3-frame
 # stack, 40 golden-ratio actions and 3 × 256 dueling LayerNorm network, trained from scratch on the
 # full-strength randomised geometry (no curriculum: every episode gap 2.0, door 1.0, d_coll 0.50, a fresh
 # randomised layout). 256 envs × 32-step rollouts, λ = 0.9, γ = 0.99, 2 epochs × 8 minibatches of 1,024,

@@ -1,4 +1,4 @@
-# PQN with the paper's three-phase curriculum (issue 17 §6) instead of training on phase 3 from the start.
+# PQN with the paper's three-phase curriculum instead of training on phase 3 from the start.
 # The paper's boundaries sit at 25% and 75% of its 40k episodes; configs/pqn.yaml's 3M env steps come to
 # ≈ 14k episodes (seed 0 of configs/pqn.yaml: 13,999), so the boundaries keep those fractions: 3,500 / 10,500.
 inherit: pqn.yaml

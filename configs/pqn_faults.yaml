@@ -1,4 +1,4 @@
-# The fault-robust leader (issue 19 item 5): configs/pqn.yaml trained with sensor and actuation faults drawn
+# The fault-robust leader: configs/pqn.yaml trained with sensor and actuation faults drawn
 # afresh for every episode (domain randomisation, world.md §16): each level uniform in [0, the value below]
 # (scan_offset in ±0.1 rad, latency an integer in {0, 1, 2}), all at once. The ceilings sit in the middle of
 # the robustness grid (scripts/robustness.py) so that the grid's upper levels stay out of distribution.

@@ -1,4 +1,4 @@
-# Attempt 2 at the fault-robust leader (issue 19 item 5). Attempt 1 (configs/pqn_faults.yaml, every fault at
+# Attempt 2 at the fault-robust leader. Attempt 1 (configs/pqn_faults.yaml, every fault at
 # once up to mid-grid levels) learned on 2 seeds of 5 (training success 97% and 62%); the other 3 peaked at
 # 16–36% and ended stalling (almost every episode a time-out). The cause is not isolated: alone, each of its
 # ceilings costs the nominal PQN policies at most a few points (results/robustness/nominal.json), so it is the

@@ -1,4 +1,4 @@
-# Attempt 3 at the fault-robust leader (issue 19 item 5): configs/pqn_faults.yaml's faults (all at once, the
+# Attempt 3 at the fault-robust leader: configs/pqn_faults.yaml's faults (all at once, the
 # same ceilings) ramped in over training instead of present from the first episode. Why: in attempts 1 and 2
 # the seeds that failed never learned at all (they stalled into time-outs from the start), while the nominal
 # PQN solves the task in ≈ 2M env steps; here the first episodes are nominal and the fault ceilings grow

@@ -1,4 +1,4 @@
-# PQN without LayerNorm (issue 17 §6): configs/pqn.yaml with the torso's LayerNorm removed. PQN has no target
+# PQN without LayerNorm: configs/pqn.yaml with the torso's LayerNorm removed. PQN has no target
 # network; its paper credits LayerNorm with keeping the bootstrapped targets stable.
 inherit: pqn.yaml
 name: pqn_no_layernorm

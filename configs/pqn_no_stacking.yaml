@@ -1,4 +1,4 @@
-# The paper's No Stacking ablation under PQN (issue 17 §6): configs/pqn.yaml with one frame instead of three.
+# The paper's No Stacking ablation under PQN: configs/pqn.yaml with one frame instead of three.
 inherit: pqn.yaml
 name: pqn_no_stacking
 frame_stack: 1

@@ -1,4 +1,4 @@
-# The paper's No Dueling ablation under PQN (issue 17 §6): configs/pqn.yaml with a plain Q head.
+# The paper's No Dueling ablation under PQN: configs/pqn.yaml with a plain Q head.
 inherit: pqn.yaml
 name: pqn_plain_head
 agent:

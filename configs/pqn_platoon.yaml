@@ -1,4 +1,4 @@
-# The platoon-aware leader (issue 18 item 5): configs/pqn.yaml with three followers, the observation extended by
+# The platoon-aware leader: configs/pqn.yaml with three followers, the observation extended by
 # the last follower (follower_obs: first_and_last, 40 per frame), success only when every robot has passed the
 # door (success_mode: platoon), and each follower link's channel drawn afresh per episode: delays uniform in
 # [delay_min, delay_max] with delay_min in 2..4 and delay_max in 4..4, packet loss uniform in [0, 0.3].

@@ -1,4 +1,4 @@
-# The platoon-aware leader, attempt 2 (issue 18 item 5): configs/pqn_platoon.yaml with twice the budget.
+# The platoon-aware leader, attempt 2: configs/pqn_platoon.yaml with twice the budget.
 # Why: attempt 1 (3M env steps) was still learning when its learning rate reached zero (last training windows
 # 52 / 2 / 18% platoon success); here the learning rate decays over 6M env steps and ε over the first 1.8M.
 inherit: pqn_platoon.yaml

@@ -1,7 +1,8 @@
 # Tests only: configs/pqn.yaml trained on the phase-1 widths (gap 3.0, door 2.0, d_coll 0.35) under full
-# randomisation for 0.8M env steps, a checkpoint after every chunk of 10 rollouts (≈ 40 s on 2 cores).
-# After it the greedy policy passes the fixed phase-1 geometry (measured: 100/100 episodes for each of seeds
-# 0, 1, 2; at 0.6M seed 2 passed only 50/100, at 0.4M seed 0 none).
+# randomisation for 1.2M env steps, a checkpoint after every chunk of 10 rollouts (≈ 60 s on 2 cores).
+# After it the greedy policy passes the fixed phase-1 geometry (measured with the follower's dead-band in the
+# compiled env, seeds 0..2 vmapped: 98, 100 and 100 of 100 episodes; at 0.8M, the budget before the fix, only
+# 0, 100 and 7 — before the fix 100, 79 and 100: the 0.8M budget sat on the edge either way).
 inherit: pqn.yaml
 name: pqn_smoke
 checkpoint_every: 1
@@ -11,4 +12,4 @@ curriculum:
   door_width: [2.0, 2.0]
   d_coll: [0.35, 0.35]
 pqn:
-  total_env_steps: 800000
+  total_env_steps: 1200000

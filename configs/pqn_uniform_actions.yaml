@@ -1,4 +1,4 @@
-# The paper's No Golden Ratio ablation under PQN (issue 17 §6): configs/pqn.yaml with the uniform 5 × 8
+# The paper's No Golden Ratio ablation under PQN: configs/pqn.yaml with the uniform 5 × 8
 # (v, ω) action table instead of the golden-ratio one.
 inherit: pqn.yaml
 name: pqn_uniform_actions

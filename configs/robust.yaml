@@ -1,4 +1,4 @@
-# OUR variant, not the paper's: aimed at generalization under full randomization (issue 4 §4). The "full"
+# OUR variant, not the paper's: aimed at generalization under full randomization. The "full"
 # rows stay the paper's protocol. What the evidence points at, and what this changes:
 # - uniform replay: PER with the paper's β 0.4 → 1 inflates Q and collapses the policy here
 #   (results/diagnostics/README.md; the Full run);

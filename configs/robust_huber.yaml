@@ -1,4 +1,4 @@
-# Attempt 3 at our generalization variant (issue 4 §4): configs/robust.yaml with Huber δ = 100 instead of 1.
+# Attempt 3 at our generalization variant: configs/robust.yaml with Huber δ = 100 instead of 1.
 # Why: this world's rewards are unclipped (−100 collision, +100 success, +10/+20 checkpoints). With δ = 1
 # every TD error beyond ±1 pulls with the same unit force, so the regression tracks the *median* target —
 # and a collision that follows a state only now and then never moves the median. Q then values the near-door

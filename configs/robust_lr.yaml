@@ -1,4 +1,4 @@
-# Attempt 5 at our generalization variant (issue 4 §4): configs/robust_select.yaml (attempt 3's training with
+# Attempt 5 at our generalization variant: configs/robust_select.yaml (attempt 3's training with
 # policy snapshots) with Adam's learning rate 1e-4 instead of the paper's 5e-4. Why: in attempt 3 the seed
 # that kept collapsing (seed 0) showed replayed Q up to 150 (mean) and 300 (max |Q|) while the stable seeds sat
 # at Q ≈ 92 and max |Q| ≈ 120, i.e. the collapses are over-estimation bursts, and a stable seed's greedy policy

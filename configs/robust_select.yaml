@@ -1,4 +1,4 @@
-# Attempt 4 at our generalization variant (issue 4 §4): configs/robust_huber.yaml, trained identically, plus a
+# Attempt 4 at our generalization variant: configs/robust_huber.yaml, trained identically, plus a
 # policy snapshot every 5 chunks (≈ 350 episodes). Why: in attempts 2 and 3 single seeds reached high training
 # success and then collapsed late (Q above any reachable return); the final policy is then the worst one to
 # keep. `scripts/select_policy.py` picks each seed's snapshot by validation (Hard + Generalization, 200

@@ -1,4 +1,4 @@
-# FIRST ATTEMPT at our generalization variant (issue 4 §4) — it failed: the switch from the phase-1 geometry
+# FIRST ATTEMPT at our generalization variant — it failed: the switch from the phase-1 geometry
 # to randomized geometry diverged (Q 40 → 270, success 54% → 0%; logs in results/attempts/robust_short_curriculum/,
 # stopped at chunk 48). Superseded by configs/robust.yaml. What it changed against the paper protocol:
 # - uniform replay: PER with the paper's β 0.4 → 1 inflates Q and collapses the policy here

@@ -2,12 +2,15 @@
 
 Every error names its field (dotted path) and the allowed range, and is raised before anything is compiled
 or written. A YAML file may start with `inherit: other.yaml` (relative to itself) and override any subset.
+A config is named by a path or by the name of a shipped config (`pqn`, `paper`, …: `resolve_config`), and
+`key.path=value` overrides (`parse_overrides`) are typed by the field they name.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import typing
 from pathlib import Path
 from typing import Any
@@ -238,6 +241,8 @@ def _from_dict(cls: type, data: Any, path: str) -> Any:
             kwargs[k] = tuple(v)
         elif t is float and isinstance(v, int) and not isinstance(v, bool):
             kwargs[k] = float(v)
+        elif t is float and isinstance(v, str):
+            kwargs[k] = _float_text(sub, v)
         else:
             kwargs[k] = v
     try:
@@ -246,6 +251,14 @@ def _from_dict(cls: type, data: Any, path: str) -> Any:
         if path and not str(err).startswith(("EnvConfig", "RewardConfig", "curriculum")):
             raise ValueError(f"{path}: {err}") from None
         raise
+
+
+def _float_text(field: str, text: str) -> float:
+    # YAML 1.1 (PyYAML) reads `3e-4` (no dot) as a string; the number is what was meant.
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{field} must be a number, got the string {text!r}") from None
 
 
 def to_dict(cfg: Any) -> dict:
@@ -269,7 +282,10 @@ def _load_yaml(path: Path, seen: tuple = ()) -> dict:
         raise ValueError(f"config file {str(path)!r} does not exist")
     if path.resolve() in seen:
         raise ValueError(f"config inherit cycle through {str(path)!r}")
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise ValueError(f"config file {str(path)!r}: {_yaml_problem(err)}") from None
     if not isinstance(data, dict):
         raise ValueError(f"config file {str(path)!r} must hold a mapping")
     parent = data.pop("inherit", None)
@@ -278,16 +294,128 @@ def _load_yaml(path: Path, seen: tuple = ()) -> dict:
     return _merge(_load_yaml(path.parent / parent, seen + (path.resolve(),)), data)
 
 
+def _yaml_problem(err: yaml.YAMLError) -> str:
+    """A YAML error as one line: line and column (1-based), then the problem."""
+    mark = getattr(err, "problem_mark", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return where + (getattr(err, "problem", None) or str(err).splitlines()[0])
+
+
 def from_dict(data: dict) -> TrainConfig:
     return _from_dict(TrainConfig, data, "")
 
 
 def load_config(path: str | Path, overrides: dict | None = None) -> TrainConfig:
-    """Load a YAML config (following `inherit:`), apply nested `overrides`, validate."""
-    data = _load_yaml(Path(path))
+    """Load a YAML config (a path or a shipped name, following `inherit:`), apply nested `overrides`, validate."""
+    data = _load_yaml(resolve_config(path))
     if overrides:
         data = _merge(data, overrides)
     return from_dict(data)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Names of shipped configs, and typed `key.path=value` overrides
+
+
+def config_dirs() -> list[Path]:
+    """Where a config name is looked up, in order: `$LFJAX_CONFIGS`, the installed package's `configs/` (a
+    wheel ships them there), the checkout's `configs/` (a clone or an editable install)."""
+    package = Path(__file__).resolve().parent
+    extra = [Path(os.environ["LFJAX_CONFIGS"])] if os.environ.get("LFJAX_CONFIGS") else []
+    return [*extra, package / "configs", package.parent / "configs"]
+
+
+def available_configs() -> list[str]:
+    """The names of every shipped config (the first directory of `config_dirs` that holds one wins)."""
+    return sorted({p.stem for d in config_dirs() if d.is_dir() for p in d.glob("*.yaml")})
+
+
+def resolve_config(name: str | Path) -> Path:
+    """A config file from a path (`configs/pqn.yaml`, `my.yaml`) or a shipped name (`pqn`); a path that does
+    not exist here but names a shipped config (`configs/pqn.yaml` outside the checkout) resolves to it."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    for d in config_dirs():
+        if (d / f"{path.stem}.yaml").is_file() and path.suffix in ("", ".yaml"):
+            return d / f"{path.stem}.yaml"
+    raise ValueError(f"config file {str(name)!r} does not exist, nor is {path.stem!r} a shipped config; shipped: "
+                     f"{', '.join(available_configs())}")
+
+
+def _field_type(names: list[str]) -> Any:
+    """The type of the TrainConfig field at a dotted path (a clear error for a wrong name)."""
+    cls: Any = TrainConfig
+    for i, n in enumerate(names):
+        fields = {f.name for f in dataclasses.fields(cls)}
+        if n not in fields:
+            where = ".".join(names[:i])
+            raise ValueError(f"unknown config key {'.'.join(names[: i + 1])!r}; allowed"
+                             f"{' under ' + where if where else ''}: {sorted(fields)}")
+        cls = typing.get_type_hints(cls)[n]
+        if i < len(names) - 1 and not dataclasses.is_dataclass(cls):
+            raise ValueError(f"config key {'.'.join(names[: i + 1])!r} is a value, not a section")
+    return cls
+
+
+def _typed_value(field: str, text: str, t: Any) -> Any:
+    """`text` read as YAML, then as the field's type: `3e-4` a float for a float field, `pqn` a str."""
+    if dataclasses.is_dataclass(t):
+        raise ValueError(f"{field} is a section; set one of its fields ({field}.<name>=value)")
+    if t is str:
+        return text
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ValueError(f"{field}={text!r}: {_yaml_problem(err)}") from None
+    if t is float and isinstance(value, str):
+        return _float_text(field, value)
+    return value
+
+
+def parse_overrides(items: list[str]) -> dict:
+    """`["pqn.lr=3e-4", "seeds..."]`-style `key.path=value` strings → nested overrides, each value typed by the
+    TrainConfig field it names (unknown names fail here, ranges when the config is built)."""
+    out: dict = {}
+    for item in items:
+        path, sep, text = item.partition("=")
+        if not sep or not path.strip():
+            raise ValueError(f"--set takes key.path=value (e.g. pqn.lr=3e-4), got {item!r}")
+        names = path.strip().split(".")
+        value = _typed_value(path.strip(), text.strip(), _field_type(names))
+        d = out
+        for n in names[:-1]:
+            d = d.setdefault(n, {})
+        d[names[-1]] = value
+    return out
+
+
+# Fields each learner does not read, and what to set instead (None: the learner has no such knob).
+IGNORED_BY = {
+    "pqn": {"episodes": "pqn.total_env_steps", "replay": None, "exploration": "pqn.eps_start / pqn.eps_end / "
+            "pqn.eps_decay_fraction", "agent.lr": "pqn.lr", "agent.max_grad_norm": "pqn.max_grad_norm",
+            "agent.double_q": None, "agent.huber_delta": None, "agent.target_update": None, "agent.tau": None,
+            "agent.hard_update_every": None},
+    "dqn": {"pqn": None},
+}
+
+
+def _leaves(d: dict, prefix: str = "") -> list[str]:
+    return [x for k, v in d.items() for x in (_leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [prefix + k])]
+
+
+def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, str] | None = None) -> None:
+    """Refuse an override of a field the config's learner ignores, naming the field to set instead.
+    `flags` maps a dotted field to the command-line flag that set it (for the message)."""
+    ignored = IGNORED_BY.get(config.algorithm, {})
+    for leaf in _leaves(overrides):
+        hit = next((k for k in ignored if leaf == k or leaf.startswith(k + ".")), None)
+        if hit is None:
+            continue
+        what = (flags or {}).get(leaf, leaf)
+        instead = ignored[hit]
+        hint = f"; set {instead} instead" if instead else ""
+        raise ValueError(f"{what} is not used by the {config.algorithm!r} learner ({config.name}){hint}")
 
 
 def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
@@ -304,4 +432,5 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
 
 
 __all__ = ["AgentConfig", "ChannelConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
-           "RewardConfig", "TrainConfig", "config_diff", "from_dict", "load_config", "to_dict"]
+           "RewardConfig", "TrainConfig", "available_configs", "check_overrides_used", "config_diff", "from_dict",
+           "load_config", "parse_overrides", "resolve_config", "to_dict"]

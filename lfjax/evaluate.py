@@ -31,6 +31,16 @@ from lfjax.policy import Policy
 EVAL_KEY = 20_240_601  # the default fixed evaluation key (the test set)
 VALIDATION_KEY = 7_001  # a different fixed key for choosing among policies (scripts/select_policy.py)
 CLEAN_TEST_KEY = 31_337_2026  # used for nothing but the README's headline rows (never for choosing a config)
+# The project's one definition of "solved": greedy success ≥ SOLVED_SUCCESS on Hard and on fresh geometries,
+# SOLVED_EPISODES episodes each, under the evaluation key.
+SOLVED_SUCCESS = 0.99
+SOLVED_EPISODES = 500
+SOLVED_GEOMETRIES = ("hard", "generalization")
+
+
+def is_solved(success: dict[str, float]) -> bool:
+    """Whether greedy success rates by geometry name meet the definition of solved (both geometries ≥ 99%)."""
+    return all(success[g] >= SOLVED_SUCCESS for g in SOLVED_GEOMETRIES)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:

@@ -35,8 +35,9 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
 from lfjax.learner import Learner, make_learner
+from lfjax.monitor import LOG_FILE, TensorBoardWriter
 from lfjax.policy import POLICY_FILE, save_policy
-from lfjax.provenance import git_commit, host_cpu
+from lfjax.provenance import git_commit, host_cpu, stamp
 
 RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
@@ -171,7 +172,7 @@ def _json_number(x: bool | int | float) -> bool | int | float | str:
 
 def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:
     for s in seeds:
-        log = out_dir / f"seed{s}" / "log.jsonl"
+        log = out_dir / f"seed{s}" / LOG_FILE
         if log.is_file():
             keep = [ln for ln in log.read_text().splitlines() if ln and json.loads(ln)["chunk"] <= last_chunk]
             log.write_text("".join(ln + "\n" for ln in keep))
@@ -211,10 +212,13 @@ def run_experiment(
     progress: bool = True,
     max_chunks: int | None = None,
     command: str | None = None,
+    tensorboard: bool = False,
 ) -> RunResult:
-    """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`. `max_chunks` stops early (tests)."""
+    """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`. `max_chunks` stops early
+    (tests); `tensorboard` mirrors the logs' scalars for TensorBoard (`lfjax.monitor`)."""
     out_dir = Path(out_dir)
     prepare_out_dir(out_dir, config, seeds, resume)
+    board = TensorBoardWriter(out_dir, seeds) if tensorboard else None  # fails before anything is compiled
     learner, sharding, init, chunk_fn = _programs(make_learner, config, len(seeds))
     keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
 
@@ -255,6 +259,8 @@ def run_experiment(
         unit = {"episodes": "ep", "env_steps": "step"}.get(learner.budget_metric, learner.budget_metric)
         bar = tqdm(total=learner.budget, unit=unit, desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
                    dynamic_ncols=True)
+        bar.set_postfix_str("compiling the training program (once per process) …")
+        bar.refresh()
     t0, last_saved, status = time.time(), chunk, "finished"
     steps_before = int(np.min(np.asarray(carry.env_steps)))
     with _StopFlag() as stop:
@@ -273,8 +279,11 @@ def run_experiment(
             carry, chunk = new_carry, chunk + 1
             elapsed = time.time() - t0
             for i, s in enumerate(seeds):
-                with open(out_dir / f"seed{s}" / "log.jsonl", "a") as f:
-                    f.write(_log_line(metrics, i, chunk, elapsed) + "\n")
+                line = _log_line(metrics, i, chunk, elapsed)
+                with open(out_dir / f"seed{s}" / LOG_FILE, "a") as f:
+                    f.write(line + "\n")
+                if board is not None:
+                    board.write(s, json.loads(line))
             if config.snapshot_every and chunk % config.snapshot_every == 0:
                 _snapshot(out_dir, seeds, learner, carry, config, metrics)
             done_all = bool(np.all(metrics["finished"]))
@@ -293,6 +302,8 @@ def run_experiment(
                 break
     if bar is not None:
         bar.close()
+    if board is not None:
+        board.close()
     if status == "finished":
         _export(out_dir, seeds, learner, carry, config, time.time() - t0,
                 int(np.min(np.asarray(carry.env_steps))) - steps_before)
@@ -319,6 +330,13 @@ def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, con
                     config.frame_stack, config.env, extra={"variant": config.name, "seed": s, "episodes": eps})
 
 
+def meta_command(out_dir: Path) -> str:
+    """The training command of the run in `out_dir` (its run record's, the last resume's if any)."""
+    meta = json.loads((out_dir / RUN_FILE).read_text())
+    resumes = meta.get("resumes") or [meta]
+    return resumes[-1].get("command") or meta.get("command") or "lfjax.experiment.run_experiment (no command given)"
+
+
 def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, config: TrainConfig,
             wall_s: float, env_steps: int) -> None:
     """Write each seed's final policy file and a summary."""
@@ -327,7 +345,7 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, confi
         save_policy(out_dir / f"seed{s}" / POLICY_FILE, params, learner.network, config.frame_stack, config.env,
                     extra={"variant": config.name, "seed": s})
         summary = {
-            "seed": s, "episodes": int(carry.episodes[i]), "env_steps": int(carry.env_steps[i]),
+            **stamp(meta_command(out_dir)), "seed": s, "episodes": int(carry.episodes[i]), "env_steps": int(carry.env_steps[i]),
             "updates": int(carry.train.updates[i]), "params_sha256": params_hash(carry, i),
             "success_window": float(np.sum(carry.env_state.recent_success[i]) / config.success_window),
             "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,

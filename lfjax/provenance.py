@@ -41,3 +41,17 @@ def host_cpu() -> str:
     fields = {k.strip(): v.strip() for k, v in fields.items()}
     avx = sorted(f for f in fields.get("flags", "").split() if f.startswith("avx"))
     return "; ".join(x for x in (fields.get("model name", platform.machine()), " ".join(avx)) if x) or "unknown"
+
+
+def command_line(script: str, argv: list[str] | None = None) -> str:
+    """The command as a user would type it again: `script` and its arguments, shell-quoted."""
+    import shlex
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    return " ".join([script, *(shlex.quote(a) for a in args)])
+
+
+def stamp(command: str) -> dict:
+    """The three keys every result JSON starts with: the command that made it, the git commit, the host CPU."""
+    return {"command": command, "git_commit": git_commit(), "cpu": host_cpu()}

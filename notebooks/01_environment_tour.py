@@ -29,15 +29,17 @@
 # It runs in well under a minute on two CPU cores; `N_EPISODES` below sets the evaluation size.
 
 # %%
-# On Colab only: install the package (elsewhere it is expected to be installed already, e.g. `pip install -e .`).
+# On Colab: clone the repository and install it (elsewhere: run from a clone after `pip install -e .`).
 import os
 import subprocess
 import sys
 
-# The repository to install from on Colab: set LFJAX_PIP (e.g. `%env LFJAX_PIP=git+https://github.com/you/lfjax`).
-LFJAX_PIP = os.environ.get("LFJAX_PIP", "git+https://github.com/<org>/lfjax")
+LFJAX_REPO = os.environ.get("LFJAX_REPO", "https://github.com/lfjax/lfjax")  # the one place to change the URL
 if "google.colab" in sys.modules:
-    subprocess.run([sys.executable, "-m", "pip", "install", "-q", LFJAX_PIP], check=True)
+    if not os.path.isdir("lfjax"):
+        subprocess.run(["git", "clone", "--depth", "1", LFJAX_REPO, "lfjax"], check=True)
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "-e", "lfjax"], check=True)
+    sys.path.insert(0, os.path.abspath("lfjax"))  # this kernel started before the install
 
 # %%
 # ruff: noqa: E402
@@ -45,10 +47,6 @@ import math
 import os
 import time
 
-# Reuse compiled programs across runs in the repository's .jax_cache, like the tests (set before JAX is imported).
-_here = os.getcwd()
-_root = next((p for p in (_here, os.path.dirname(_here)) if os.path.exists(os.path.join(p, "pyproject.toml"))), _here)
-os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", os.path.join(_root, ".jax_cache"))
 
 import jax
 import jax.numpy as jnp

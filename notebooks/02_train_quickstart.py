@@ -16,31 +16,36 @@
 # %% [markdown]
 # # Train the leader in a notebook
 #
-# A small training run of the full architecture (Dueling Double DQN + PER + 3-frame stacking + golden-ratio
-# actions) on the phase-1 geometry, then its learning curve and a greedy evaluation. This is
-# `configs/quick.yaml` with a smaller budget: `EPISODES` below (600 is enough to see success rise; the
-# DQN's small run uses 3,000). The whole training loop is one compiled `jax.lax.scan` per chunk.
+# The README default: PQN (parallel Q(λ), `configs/pqn.yaml`) trains the leader on freshly randomised
+# geometries for 3M env steps, about two to three minutes on two CPU cores, then its learning curve and a
+# greedy evaluation on Hard and on fresh geometries. The whole training loop is one compiled
+# `jax.lax.scan` per chunk; `lfjax train --seed 0..4` on the command line vmaps several seeds.
+# `CONFIG` and `STEPS` below choose another shipped config or budget (`lfjax train --print-config` shows
+# every field).
 
 # %%
-# On Colab only: install the package (elsewhere it is expected to be installed already, e.g. `pip install -e .`).
+# On Colab: clone the repository and install it (elsewhere: run from a clone after `pip install -e .`).
 import os
 import subprocess
 import sys
 
-# The repository to install from on Colab: set LFJAX_PIP (e.g. `%env LFJAX_PIP=git+https://github.com/you/lfjax`).
-LFJAX_PIP = os.environ.get("LFJAX_PIP", "git+https://github.com/<org>/lfjax")
+LFJAX_REPO = os.environ.get("LFJAX_REPO", "https://github.com/lfjax/lfjax")  # the one place to change the URL
 if "google.colab" in sys.modules:
-    subprocess.run([sys.executable, "-m", "pip", "install", "-q", LFJAX_PIP], check=True)
+    if not os.path.isdir("lfjax"):
+        subprocess.run(["git", "clone", "--depth", "1", LFJAX_REPO, "lfjax"], check=True)
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "-e", "lfjax"], check=True)
+    sys.path.insert(0, os.path.abspath("lfjax"))  # this kernel started before the install
+
 
 # %%
 # ruff: noqa: E402
-import json
 import os
 import tempfile
 from pathlib import Path
 
-EPISODES = int(os.environ.get("LFJAX_QUICKSTART_EPISODES", "600"))
-EVAL_EPISODES = int(os.environ.get("LFJAX_QUICKSTART_EVAL", "100"))
+CONFIG = os.environ.get("LFJAX_QUICKSTART_CONFIG", "pqn")  # a shipped config name (configs/<name>.yaml)
+STEPS = int(os.environ.get("LFJAX_QUICKSTART_STEPS", "0"))  # 0: the config's own budget
+EVAL_EPISODES = int(os.environ.get("LFJAX_QUICKSTART_EVAL", "500"))
 
 import jax
 import matplotlib.pyplot as plt
@@ -50,48 +55,49 @@ import lfjax
 from lfjax.baselines import RandomPolicy
 from lfjax.config import load_config
 from lfjax.experiment import run_experiment
+from lfjax.monitor import read_log
 
-_here = Path.cwd()
-ROOT = next((p for p in (_here, _here.parent) if (p / "configs" / "quick.yaml").exists()), _here)
-config = load_config(ROOT / "configs" / "quick.yaml",
-                     {"episodes": EPISODES, "chunk_steps": 250,
-                      "exploration": {"eps_decay_episodes": max(EPISODES // 2, 1)}})
-print(config.name, "episodes:", config.episodes, "| frame_stack:", config.frame_stack,
-      "| PER:", config.replay.prioritized, "| dueling:", config.agent.dueling)
+config = load_config(CONFIG, {"pqn": {"total_env_steps": STEPS}} if STEPS else None)
+print(config.name, "| algorithm:", config.algorithm, "| env steps:", config.pqn.total_env_steps,
+      "| envs:", config.num_envs, "| frame_stack:", config.frame_stack)
 
 # %% [markdown]
-# ## Train (one seed; `--seed 0..4` on the command line vmaps several)
+# ## Train one seed
 
 # %%
 out = Path(tempfile.mkdtemp(prefix="lfjax_quickstart_"))
-result = run_experiment(config, [0], out, progress=False)
+result = run_experiment(config, [0], out, progress=True)
 print(result.status, "after", result.chunks, "chunks; outputs in", out)
 
 # %% [markdown]
-# ## Learning curve: success over the last 100 episodes, mean return, and Q
+# ## Learning curve: training success over the last episodes, return, and Q
 
 # %%
-log = [json.loads(line) for line in (out / "seed0" / "log.jsonl").read_text().splitlines()]
-episodes = np.array([r["episodes"] for r in log])
+log = read_log(out / "seed0")
+steps = np.array([r["env_steps"] for r in log]) / 1e6
 fig, ax = plt.subplots(1, 3, figsize=(13, 3.2))
-ax[0].plot(episodes, [r["success_window"] for r in log])
-ax[0].set(xlabel="episodes", ylabel="success (last 100)", ylim=(-0.02, 1.02))
-ax[1].plot(episodes, [r["return_window"] for r in log])
-ax[1].set(xlabel="episodes", ylabel="return (last 100)")
-ax[2].plot(episodes, [r["q_mean"] for r in log], label="mean Q (replayed)")
-ax[2].plot(episodes, [r["epsilon"] * 100 for r in log], "--", label="ε × 100")
-ax[2].set(xlabel="episodes")
+ax[0].plot(steps, [r["success_window"] for r in log])
+ax[0].set(xlabel="env steps (millions)", ylabel="success (last episodes)", ylim=(-0.02, 1.02))
+ax[1].plot(steps, [r["return_window"] for r in log])
+ax[1].set(xlabel="env steps (millions)", ylabel="return (last episodes)")
+ax[2].plot(steps, [r["q_abs_max"] for r in log], label="max |Q|")
+ax[2].plot(steps, [r["epsilon"] * 100 for r in log], "--", label="ε × 100")
+ax[2].set(xlabel="env steps (millions)")
 ax[2].legend()
 fig.tight_layout()
 
 # %% [markdown]
-# ## Greedy evaluation against a random policy (d_coll = 0.50, fixed evaluation key)
+# ## Greedy evaluation against a random policy (d_coll = 0.50, the fixed evaluation key)
+# "Solved" in this project: Hard ≥ 99% and fresh geometries ≥ 99%, 500 episodes each.
 
 # %%
+from lfjax.evaluate import EVAL_KEY
+
 policy = lfjax.load_policy(out / "seed0")
-key = jax.random.PRNGKey(0)
+key = jax.random.PRNGKey(EVAL_KEY)
 for name, pol in (("trained", policy), ("random", RandomPolicy())):
-    m = lfjax.evaluate(pol, "easy", num_episodes=EVAL_EPISODES, key=key)
-    lo, hi = m["success_ci95"]
-    print(f"{name:8s} easy: success {100 * m['success_rate']:5.1f}% (95% CI {100 * lo:.0f}–{100 * hi:.0f}%), "
-          f"collision {100 * m['collision_rate']:5.1f}%")
+    for g in ("hard", "generalization"):
+        m = lfjax.evaluate(pol, g, num_episodes=EVAL_EPISODES, key=key)
+        lo, hi = m["success_ci95"]
+        print(f"{name:8s} {g:15s} success {100 * m['success_rate']:5.1f}% (95% CI {100 * lo:.1f}–{100 * hi:.1f}%), "
+              f"collision {100 * m['collision_rate']:5.1f}%")

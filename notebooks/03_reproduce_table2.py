@@ -23,15 +23,17 @@
 # live re-evaluation (the table itself uses 500).
 
 # %%
-# On Colab only: install the package (elsewhere it is expected to be installed already, e.g. `pip install -e .`).
+# On Colab: clone the repository and install it (elsewhere: run from a clone after `pip install -e .`).
 import os
 import subprocess
 import sys
 
-# The repository to install from on Colab: set LFJAX_PIP (e.g. `%env LFJAX_PIP=git+https://github.com/you/lfjax`).
-LFJAX_PIP = os.environ.get("LFJAX_PIP", "git+https://github.com/<org>/lfjax")
+LFJAX_REPO = os.environ.get("LFJAX_REPO", "https://github.com/lfjax/lfjax")  # the one place to change the URL
 if "google.colab" in sys.modules:
-    subprocess.run([sys.executable, "-m", "pip", "install", "-q", LFJAX_PIP], check=True)
+    if not os.path.isdir("lfjax"):
+        subprocess.run(["git", "clone", "--depth", "1", LFJAX_REPO, "lfjax"], check=True)
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "-e", "lfjax"], check=True)
+    sys.path.insert(0, os.path.abspath("lfjax"))  # this kernel started before the install
 
 # %%
 # ruff: noqa: E402
@@ -44,11 +46,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import lfjax
+from lfjax.resources import results_path
 
 N_EPISODES = int(os.environ.get("LFJAX_TABLE2_EPISODES", "100"))
-_here = Path.cwd()
-ROOT = next((p for p in (_here, _here.parent) if (p / "results").is_dir()), _here)
-RESULTS = ROOT / "results"
+RESULTS = results_path()  # the clone's committed results/, wherever this notebook runs from
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
 
 # %% [markdown]
@@ -95,13 +96,14 @@ if table_path.is_file():
 # ## Fig. 3: success per evaluation configuration
 
 # %%
-fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(rows)), 3.4))
-width = 0.8 / len(GEOMETRIES)
+fig, ax = plt.subplots(figsize=(8, 1.2 + 0.32 * len(rows)))
+height = 0.8 / len(GEOMETRIES)
 for j, g in enumerate(GEOMETRIES):
-    ax.bar(np.arange(len(rows)) + (j - 1.5) * width, [100 * r[g] for r in rows.values()], width, label=g)
-ax.set_xticks(np.arange(len(rows)), list(rows), rotation=25, ha="right")
-ax.set(ylabel="success %", ylim=(0, 105))
-ax.legend(ncol=4, fontsize=8)
+    ax.barh(np.arange(len(rows)) + (j - 1.5) * height, [100 * r[g] for r in rows.values()], height, label=g)
+ax.set_yticks(np.arange(len(rows)), list(rows), fontsize=8)
+ax.invert_yaxis()
+ax.set(xlabel="success %", xlim=(0, 105))
+ax.legend(ncol=4, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
 fig.tight_layout()
 
 # %% [markdown]
@@ -111,7 +113,7 @@ fig.tight_layout()
 policy_dir = next((p for p in sorted((RESULTS / "runs").glob("*/seed0")) if (p / "policy.msgpack").is_file()),
                   RESULTS / "quick")
 policy = lfjax.load_policy(policy_dir)
-print("policy:", policy_dir.relative_to(ROOT), "| frame_stack", policy.frame_stack, "|", policy.action_table)
+print("policy:", policy_dir.relative_to(RESULTS.parent), "| frame_stack", policy.frame_stack, "|", policy.action_table)
 for g in ("easy", "hard"):
     m = lfjax.evaluate(policy, g, num_episodes=N_EPISODES, key=jax.random.PRNGKey(0))
     lo, hi = m["success_ci95"]

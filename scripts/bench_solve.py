@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -25,15 +27,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--config", default=str(ROOT / "configs" / "pqn.yaml"))
     ap.add_argument("--seed", default="0..4", help="'0..4', '0,2,5' or '3'")
-    ap.add_argument("--episodes", type=int, default=500, help="greedy episodes per seed and geometry")
-    ap.add_argument("--target", type=float, default=0.99, help="success both geometries must reach")
+    ap.add_argument("--episodes", type=int, default=500, help="greedy episodes per seed and geometry (solved: 500)")
     ap.add_argument("--limit-s", type=float, default=120.0, help="wall-clock limit per seed")
     ap.add_argument("--runs", default=None, help="keep each seed's run here as seed<k>/ (default: a temporary dir)")
     ap.add_argument("--out", required=True, help="JSON output")
     args = ap.parse_args(argv)
 
+    from lfjax.evaluate import SOLVED_EPISODES, SOLVED_SUCCESS, is_solved
     from lfjax.experiment import parse_seeds
-    from lfjax.provenance import git_commit, host_cpu
+    from lfjax.provenance import command_line, stamp
 
     try:
         seeds = parse_seeds(args.seed)
@@ -59,10 +61,12 @@ def main(argv: list[str] | None = None) -> int:
         ev = json.loads((out / "eval_final.json").read_text())["results"][f"seed{s}"]
         last = json.loads((out / f"seed{s}" / "log.jsonl").read_text().splitlines()[-1])
         hard, fresh = ev["hard"]["success_rate"], ev["generalization"]["success_rate"]
-        solved = hard >= args.target and fresh >= args.target and wall <= args.limit_s
+        # the project's definition of solved (lfjax.evaluate.is_solved), at its episode count
+        solved = args.episodes >= SOLVED_EPISODES and is_solved({"hard": hard, "generalization": fresh})
         rows[f"seed{s}"] = {"wall_s": round(wall, 1), "training_loop_wall_s": last["wall_s"],
                             "env_steps": last["env_steps"], "episodes": last["episodes"],
-                            "hard": ev["hard"], "generalization": ev["generalization"], "solved": solved}
+                            "hard": ev["hard"], "generalization": ev["generalization"], "solved": solved,
+                            "within_limit_s": wall <= args.limit_s}
         print(f"{s:<5} {wall:>7.1f} {last['wall_s']:>8.1f} {100 * hard:>6.1f}% {100 * fresh:>6.1f}%  {solved}")
         if args.runs:  # keep the policy, log and evaluation under <runs>/seed<k>/ as a normal run's seed dir
             keep = runs / f"seed{s}"
@@ -74,13 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     walls = [r["wall_s"] for r in rows.values()]
     summary = {
         "seeds": len(rows), "solved": sum(r["solved"] for r in rows.values()), "wall_s_max": max(walls),
-        "wall_s_mean": round(sum(walls) / len(walls), 1),
+        "wall_s_mean": round(sum(walls) / len(walls), 1), "wall_s_median": round(float(np.median(walls)), 1),
+        "training_loop_wall_s_median": round(float(np.median([r["training_loop_wall_s"] for r in rows.values()])), 1),
         "hard_min": min(r["hard"]["success_rate"] for r in rows.values()),
         "generalization_min": min(r["generalization"]["success_rate"] for r in rows.values()),
     }
-    payload = {"command": "python scripts/bench_solve.py " + " ".join(argv or sys.argv[1:]), "git_commit": git_commit(),
-               "cpu": host_cpu(), "config": args.config, "episodes": args.episodes, "target": args.target,
-               "limit_s": args.limit_s, "summary": summary, "per_seed": rows}
+    payload = {**stamp(command_line("python scripts/bench_solve.py", argv)), "config": args.config,
+               "episodes": args.episodes, "solved_means": f"greedy Hard and fresh geometries both >= {SOLVED_SUCCESS:.0%}, "
+               f"{SOLVED_EPISODES} episodes each, evaluation key", "limit_s": args.limit_s, "summary": summary,
+               "per_seed": rows}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(payload, indent=1) + "\n")
     print(json.dumps(summary))

@@ -4,7 +4,8 @@ optionally an ONNX graph of the same Q-network.
 
     python scripts/export_policy.py --run results/runs/pqn/seed0 --out results/exported/pqn_seed0 \
         --onnx results/exported/pqn_seed0/policy.onnx
-    python scripts/export_policy.py --index results/exported      # rewrite results/exported/README.md
+    python scripts/export_policy.py --headline                    # every headline policy → results/exported/
+    python scripts/export_policy.py --index results/exported      # rewrite results/exported/index.md
 
 OUT/weights.npz holds the arrays under stable names (`torso<i>_kernel`, `torso<i>_bias`, `torso<i>_ln_scale`,
 `torso<i>_ln_bias`, then `value_hidden_*`, `value_out_*`, `adv_hidden_*`, `adv_out_*` for a dueling head or
@@ -190,8 +191,23 @@ def export(run: Path, out: Path, onnx_path: Path | None = None, command: str | N
     return meta
 
 
+# The committed policies a robot builder starts from: exported folder → source seed folder.
+HEADLINE = {**{f"pqn_seed{k}": f"results/runs/pqn/seed{k}" for k in range(5)},
+            **{f"robust_lr_val_seed{k}": f"results/runs/robust_lr_val/seed{k}" for k in range(3)}}
+
+
+def export_headline(folder: Path, with_onnx: bool) -> None:
+    """Export every HEADLINE policy into FOLDER/<name>/ (with ONNX when onnx is installed), then its index."""
+    for name, src in HEADLINE.items():
+        out = folder / name
+        command = f"python scripts/export_policy.py --headline (the {name} entry)"
+        meta = export(ROOT / src, out, out / "policy.onnx" if with_onnx else None, command)
+        print(f"wrote {out} ({meta['source']['policy_file']}, sha256 {meta['source']['sha256'][:16]}…)")
+    print(f"wrote {write_index(folder)}")
+
+
 def write_index(folder: Path) -> Path:
-    """FOLDER/README.md: one table row per exported policy in FOLDER/*/policy.json."""
+    """FOLDER/index.md: one table row per exported policy in FOLDER/*/policy.json."""
     rows = []
     for p in sorted(folder.glob(f"*/{POLICY_JSON}")):
         m = json.loads(p.read_text())
@@ -201,31 +217,40 @@ def write_index(folder: Path) -> Path:
     text = "\n".join([
         "# Exported policies",
         "",
-        "The committed headline policies exported for `lfjax_runtime` (`runtime/`, numpy only, no JAX): each folder",
+        "The headline policies exported for `lfjax_runtime` (`runtime/`, numpy only, no JAX): each folder",
         "holds `weights.npz`, `policy.json` (network shape, action table, frame stack, observation scales, env",
         "config, source file and its sha256, lfjax commit) and `policy.onnx` (opset 17). Load one with",
         "`lfjax_runtime.LeaderPolicy.load(folder)`; `runtime/README.md` says how, and what parity was measured.",
-        "Written by `scripts/export_policy.py` (this table: `python scripts/export_policy.py --index results/exported`).",
+        "Written by `python scripts/export_policy.py --headline` (this table alone: `--index FOLDER`).",
         "",
         "| folder | source policy | source sha256 | onnx | lfjax commit | command |",
         "|---|---|---|---|---|---|",
         *rows,
         "",
     ])
-    (folder / "README.md").write_text(text)
-    return folder / "README.md"
+    (folder / "index.md").write_text(text)
+    return folder / "index.md"
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     mode = ap.add_mutually_exclusive_group(required=True)
     mode.add_argument("--run", help="a run's seed directory (seed<k>/policy.msgpack) or a policy .msgpack file")
-    mode.add_argument("--index", help="a folder of exported policies: (re)write its README.md table")
+    mode.add_argument("--index", help="a folder of exported policies: (re)write its index.md table")
+    mode.add_argument("--headline", action="store_true", help="export every headline policy into results/exported/")
     ap.add_argument("--out", help="output folder (weights.npz, policy.json)")
     ap.add_argument("--onnx", default=None, help="also write the ONNX graph here (e.g. OUT/policy.onnx)")
     args = ap.parse_args(argv)
     if args.index:
         print(f"wrote {write_index(Path(args.index))}")
+        return 0
+    if args.headline:
+        try:
+            import onnx  # noqa: F401
+            with_onnx = True
+        except ImportError:
+            with_onnx = False
+        export_headline(Path(args.out) if args.out else ROOT / "results" / "exported", with_onnx)
         return 0
     run = Path(args.run)
     if not args.out:

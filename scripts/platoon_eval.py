@@ -4,7 +4,7 @@ and fresh generalization geometries; write one JSON row per cell (with the comma
 
     python scripts/platoon_eval.py --policy waypoint --policy results/runs/full/seed0 --episodes 200 \\
         --out results/platoon/grid.json
-    python scripts/platoon_eval.py --policy waypoint --followers 1 2 --packet-loss 0 --episodes 4 --out /tmp/g.json
+    python scripts/platoon_eval.py --policy waypoint --followers 1 2 --packet-loss 0 --episodes 4 --out runs/g.json
     python scripts/platoon_eval.py render GRID.json [MORE.json ...] --table T.md --figure F.png [--pool-seeds]
 
 A --policy is `waypoint`, `apf`, `random`, a `policy.msgpack` file or a directory holding one (e.g.

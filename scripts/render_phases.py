@@ -2,7 +2,7 @@
 """Draw the paper's Fig. 2: the 8×8 m world in the three curriculum phases, side by side.
 
     python scripts/render_phases.py                       # → docs/figures/phases.png
-    python scripts/render_phases.py --seed 3 --out /tmp/phases.png
+    python scripts/render_phases.py --seed 3 --out runs/phases.png
 
 Phase 1 (episode 0: gap 3.0, door 2.0, d_coll 0.35, start jitter only), phase 2 half-way (episode 20,000:
 λ = 0.5, gap 2.5, door 1.5, randomisation at strength 0.5) and phase 3 (episode 35,000: gap 2.0, door 1.0,

@@ -2,7 +2,7 @@
 """Animate one episode of the privileged waypoint controller as a GIF.
 
     python scripts/rollout.py                                   # Hard geometry → docs/figures/waypoint_hard.gif
-    python scripts/rollout.py --geometry generalization --seed 4 --out /tmp/gen.gif
+    python scripts/rollout.py --geometry generalization --seed 4 --out runs/gen.gif
 
 The geometry is drawn the way the evaluator draws it (`lfjax.evaluate.episode_distribution`): a named fixed
 geometry with the world.md §12 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for

@@ -1,9 +1,9 @@
 #!/usr/bin/env python
 """Score a run's policy snapshots over its last episodes, so that one lucky or unlucky final checkpoint cannot
-decide a row (issue 20 item 3): `<run>/snapshots_eval.json`.
+decide a row: `<run>/snapshots_eval.json`.
 
-    python scripts/score_snapshots.py --run results/runs/full_lr_quarter --snapshots /work/runs/full_lr_quarter/seeds0-2 \
-        --snapshots /work/runs/full_lr_quarter/seeds3-4 --last-episodes 5000 --episodes 200
+    python scripts/score_snapshots.py --run results/runs/full_lr_quarter --snapshots $LFJAX_RUNS/full_lr_quarter/seeds0-2 \
+        --snapshots $LFJAX_RUNS/full_lr_quarter/seeds3-4 --last-episodes 5000 --episodes 200
 
 For every seed, the snapshots `seed<k>/snapshots/ep<E>.msgpack` with E ≥ (the seed's final episode count −
 `--last-episodes`) are rolled out greedily on Hard and fresh geometries with the evaluation key (the same

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Train paper-protocol variants one after another (never two at once on a small machine), resuming across
-# sessions, and land each finished one in results/runs/<variant>/ with its 500-episode evaluation.
+# Train paper-protocol variants one after another (never two at once on a small machine), resuming a run that
+# was stopped, and land each finished one in results/runs/<variant>/ with its 500-episode evaluation.
 #
 #   nohup scripts/train_queue.sh vanilla_dqn no_layernorm no_curriculum > queue.nohup 2>&1 &
 #
@@ -10,16 +10,17 @@
 # policies, logs, summaries, config and run record into $RESULTS_DIR/<variant>/ and evaluate every seed landed
 # there (EVAL_EPISODES per geometry). A later leg of more seeds (SEEDS=3..4 after 0..2) lands beside the earlier
 # ones, its config and run record as config_seeds3-4.yaml and run_seeds3-4.json. Committing stays manual.
-# Defaults: RUNS_DIR=/work/runs (checkpoints, 50–150 MB each), RESULTS_DIR=results/runs, SEEDS=0..2,
-# EVAL_EPISODES=500.
+# Defaults: RUNS_DIR=${LFJAX_RUNS:-runs} (the project's folder for runs outside git: $LFJAX_RUNS if set, else runs/
+# in the repository root, which git ignores; a relative path is taken from the repository root; created if
+# missing; checkpoints of 50–150 MB each), RESULTS_DIR=results/runs, SEEDS=0..2, EVAL_EPISODES=500.
 #
-# To stop at a session end: `touch $RUNS_DIR/STOP` (no new variant starts), then `pkill -TERM -f scripts/run.py`
+# To stop the queue: `touch $RUNS_DIR/STOP` (no new variant starts), then `pkill -TERM -f scripts/run.py`
 # (the run saves a checkpoint and exits; the next call of this script on this machine resumes it).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 # The README's install makes .venv; use it unless a virtual environment is active already.
 if [[ -z "${VIRTUAL_ENV:-}" && -f .venv/bin/activate ]]; then . .venv/bin/activate; fi
-RUNS_DIR="${RUNS_DIR:-/work/runs}"
+RUNS_DIR="${RUNS_DIR:-${LFJAX_RUNS:-runs}}"
 RESULTS_DIR="${RESULTS_DIR:-results/runs}"
 SEEDS="${SEEDS:-0..2}"
 EVAL_EPISODES="${EVAL_EPISODES:-500}"

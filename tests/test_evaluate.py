@@ -57,7 +57,9 @@ def test_evaluate_reports_formation_metrics():
     from lfjax.baselines import WaypointController
     from lfjax.env.env import EnvConfig
 
-    m = lfjax.evaluate(WaypointController(), "hard", num_episodes=6, env_config=EnvConfig(num_followers=3))
+    # the leader topology: under the predecessor chain three followers are string-unstable (docs/platoons.md)
+    m = lfjax.evaluate(WaypointController(), "hard", num_episodes=6,
+                       env_config=EnvConfig(num_followers=3, follower_topology="leader"))
     assert m["success_rate"] == 1.0 and m["num_followers"] == 3
     assert len(m["spacing_rmse"]) == len(m["spacing_max"]) == len(m["follower_collision_rate"]) == 3
     assert all(0.0 < r <= x for r, x in zip(m["spacing_rmse"], m["spacing_max"]))

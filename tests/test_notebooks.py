@@ -1,4 +1,5 @@
-"""Every notebook executes top to bottom with small settings (the .ipynb is what Colab users open)."""
+"""Every notebook executes top to bottom with small settings (the .ipynb is what Colab users open), from a
+folder outside the checkout, so it can reach configs and results only through the installed package."""
 
 import os
 from pathlib import Path
@@ -8,18 +9,21 @@ import pytest
 from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = {"LFJAX_TOUR_EPISODES": "8", "LFJAX_QUICKSTART_EPISODES": "40", "LFJAX_QUICKSTART_EVAL": "8",
-         "LFJAX_TABLE2_EPISODES": "8"}
+SMALL = {"LFJAX_TOUR_EPISODES": "8", "LFJAX_QUICKSTART_CONFIG": "pqn_smoke", "LFJAX_QUICKSTART_STEPS": "20480",
+         "LFJAX_QUICKSTART_EVAL": "8", "LFJAX_TABLE2_EPISODES": "8"}
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_executes(path, monkeypatch):
+def test_notebook_executes(path, monkeypatch, tmp_path):
     for k, v in SMALL.items():
         monkeypatch.setenv(k, v)
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.delenv("PYTHONPATH", raising=False)
     nb = nbformat.read(path, as_version=4)
-    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}).execute()
+    outside = tmp_path / "elsewhere"  # not the checkout: no configs/, results/ or notebooks/ beside the kernel
+    outside.mkdir()
+    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(outside)}}).execute()
     assert not any(o.get("output_type") == "error" for c in nb.cells for o in c.get("outputs", []))
 
 

@@ -50,7 +50,6 @@ export_policy = _module(ROOT / "scripts" / "export_policy.py", "export_policy")
 ros_node = _module(ROOT / "runtime" / "examples" / "ros2_leader_node.py", "ros2_leader_node")
 
 SOURCE = ROOT / "results" / "runs" / "pqn" / "seed0"
-COMMITTED = ROOT / "results" / "exported" / "pqn_seed0"
 RECORD_ENVS, RECORD_STEPS = 32, 160  # per geometry setting: 2 × 32 × 160 = 10,240 observations
 HAS_ONNX = importlib.util.find_spec("onnx") is not None and importlib.util.find_spec("onnxruntime") is not None
 needs_onnx = pytest.mark.skipif(not HAS_ONNX, reason="onnx / onnxruntime not installed")
@@ -129,22 +128,26 @@ def test_onnxruntime_q_values_match_lfjax_on_recorded_episodes(recorded, exporte
     assert max_dq < 1e-4 and agree >= 0.999
 
 
-def test_committed_exports_are_the_committed_policies(exported, tmp_path):
-    folders = sorted(p.parent.name for p in (ROOT / "results" / "exported").glob("*/policy.json"))
-    assert folders == [f"pqn_seed{k}" for k in range(5)] + [f"robust_lr_val_seed{k}" for k in range(3)]
+def test_headline_export_is_one_command_and_deterministic(exported, tmp_path):
+    """`export_policy.py --headline` writes every headline policy (the exports are regenerated, not committed),
+    each recording its source file's sha256, and the same bytes as a single export of that seed."""
+    folder = tmp_path / "exported"
+    assert export_policy.main(["--headline", "--out", str(folder)]) == 0
+    folders = sorted(p.parent.name for p in folder.glob("*/policy.json"))
+    assert folders == sorted(export_policy.HEADLINE)
     for name in folders:
-        m = json.loads((ROOT / "results" / "exported" / name / "policy.json").read_text())
+        m = json.loads((folder / name / "policy.json").read_text())
         assert m["source"]["sha256"] == export_policy.sha256(ROOT / m["source"]["policy_file"]), name
-        assert m["weights_sha256"] == export_policy.sha256(ROOT / "results" / "exported" / name / "weights.npz"), name
-        assert m["onnx"]["sha256"] == export_policy.sha256(ROOT / "results" / "exported" / name / "policy.onnx"), name
+        assert m["weights_sha256"] == export_policy.sha256(folder / name / "weights.npz"), name
+        if HAS_ONNX:
+            assert m["onnx"]["sha256"] == export_policy.sha256(folder / name / "policy.onnx"), name
+    assert (folder / "index.md").is_file()
     assert export_policy.main(["--run", str(tmp_path), "--out", str(tmp_path / "out")]) == 2  # no policy there
-    meta = json.loads((COMMITTED / "policy.json").read_text())
+    meta = json.loads((folder / "pqn_seed0" / "policy.json").read_text())
     assert meta["source"]["policy_file"] == "results/runs/pqn/seed0/policy.msgpack"
-    assert meta["source"]["sha256"] == export_policy.sha256(SOURCE / "policy.msgpack")
-    assert meta["weights_sha256"] == export_policy.sha256(COMMITTED / "weights.npz")
-    assert (COMMITTED / "weights.npz").read_bytes() == (exported / "weights.npz").read_bytes()  # deterministic
+    assert (folder / "pqn_seed0" / "weights.npz").read_bytes() == (exported / "weights.npz").read_bytes()  # deterministic
     if HAS_ONNX:
-        assert (COMMITTED / "policy.onnx").read_bytes() == (exported / "policy.onnx").read_bytes()
+        assert (folder / "pqn_seed0" / "policy.onnx").read_bytes() == (exported / "policy.onnx").read_bytes()
     assert meta["actions"]["values"] == np.asarray(lfjax.load_policy(SOURCE).actions).tolist()
 
 

@@ -149,7 +149,7 @@ def test_snapshots_and_validation_selection(tiny_results, tmp_path):
         assert sel["validation"][name]["hard"] == pytest.approx(m["success_rate"])
         assert sel["validation"][name]["hard_return"] == pytest.approx(m["return_mean"], rel=1e-5)
 
-    # scoring the last snapshots (issue 20 item 3): only those in the last N episodes, the test key
+    # scoring a row over its last snapshots: only those in the last N episodes, the test key
     eps = [int(p.stem[2:]) for p in snaps]
     last = eps[-1] - eps[-2]  # the window holds the last two snapshots
     r = _py("scripts/score_snapshots.py", "--run", str(run), "--last-episodes", str(last), "--episodes", "4")

@@ -1,0 +1,91 @@
+"""The command line: typed `--set` overrides, `--print-config`, shipped config names, refusals before compiling."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from lfjax import cli
+from lfjax.config import load_config, parse_overrides, resolve_config
+
+ROOT = Path(__file__).resolve().parents[1]
+POLICY = ROOT / "results" / "runs" / "pqn" / "seed0"
+
+
+def test_set_is_typed_by_the_dataclass():
+    o = parse_overrides(["pqn.lr=3e-4", "num_envs=64", "channel.delay_min=[2, 4]", "name=3", "agent.dueling=false"])
+    assert o == {"pqn": {"lr": 3e-4}, "num_envs": 64, "channel": {"delay_min": [2, 4]}, "name": "3",
+                 "agent": {"dueling": False}}
+    assert isinstance(o["pqn"]["lr"], float) and isinstance(o["name"], str)
+    config = load_config("pqn", o)
+    assert config.pqn.lr == 3e-4 and config.channel.delay_min == (2, 4) and config.name == "3"
+
+
+@pytest.mark.parametrize("item, says", [("pqn.lrr=1", "unknown config key 'pqn.lrr'"), ("pqn=1", "is a section"),
+                                        ("pqn.lr=fast", "pqn.lr must be a number"), ("lr", "key.path=value"),
+                                        ("pqn.lr.x=1", "is a value, not a section")])
+def test_bad_set_names_the_field(item, says):
+    with pytest.raises(ValueError, match=says.replace(".", r"\.")):
+        parse_overrides([item])
+
+
+def test_a_range_error_names_the_field():
+    with pytest.raises(ValueError, match=r"pqn\.lr must be in \(0, 1\]"):
+        load_config("pqn", parse_overrides(["pqn.lr=2"]))
+
+
+def test_yaml_float_without_a_dot_and_bad_yaml(tmp_path):
+    good = tmp_path / "lr.yaml"
+    good.write_text(f"inherit: {ROOT / 'configs' / 'pqn.yaml'}\npqn:\n  lr: 3e-4\n")  # YAML 1.1: a string
+    assert load_config(good).pqn.lr == 3e-4
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\npqn: [1, 2\nnum_envs: 3\n")
+    with pytest.raises(ValueError, match=r"bad\.yaml': line 3, column \d+: ") as err:
+        load_config(bad)
+    assert "\n" not in str(err.value)
+
+
+def test_shipped_names_resolve_from_anywhere(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert resolve_config("pqn") == ROOT / "configs" / "pqn.yaml"
+    assert resolve_config("configs/quick.yaml") == ROOT / "configs" / "quick.yaml"  # not here: the shipped one
+    with pytest.raises(ValueError, match="does not exist, nor is 'nonexistent' a shipped config; shipped: .*pqn"):
+        resolve_config("nonexistent")
+
+
+def test_print_config_prints_the_override_and_exits_before_compiling(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run.py"), "--config", "pqn", "--set",
+                        "pqn.total_env_steps=200000", "--print-config"], capture_output=True, text=True, cwd=tmp_path,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    printed = yaml.safe_load(r.stdout)
+    assert printed["pqn"]["total_env_steps"] == 200000 and printed["algorithm"] == "pqn"
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_flag_the_learner_ignores_is_refused(tmp_path, capsys):
+    assert cli.train(["--episodes", "500", "--out", str(tmp_path / "r")]) == 2
+    assert "--episodes is not used by the 'pqn' learner (pqn); set pqn.total_env_steps instead" in capsys.readouterr().err
+    assert cli.train(["--config", "quick", "--set", "pqn.lr=1e-3", "--out", str(tmp_path / "r")]) == 2
+    assert "pqn.lr is not used by the 'dqn' learner" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_lfjax_command_lists_its_subcommands():
+    r = subprocess.run([sys.executable, "-m", "lfjax.cli", "--help"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and all(s in r.stdout for s in ("train", "evaluate", "export", "figures"))
+    r = subprocess.run([sys.executable, "-m", "lfjax.cli", "fly"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "unknown subcommand 'fly'" in r.stderr
+
+
+@pytest.mark.skipif(not (POLICY / "policy.msgpack").is_file(), reason="no committed PQN policy")
+def test_evaluate_takes_a_seed_folder(tmp_path, capsys):
+    out = tmp_path / "e.json"
+    assert cli.evaluate(["--policy", str(POLICY), "--geometry", "hard", "--episodes", "4", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data["results"]) == {"seed0"} and all(data[k] for k in ("command", "git_commit", "cpu"))
+    assert cli.evaluate(["--policy", str(POLICY.parent), "--seed", "9", "--episodes", "4"]) == 2
+    assert "holds no seed9" in capsys.readouterr().err

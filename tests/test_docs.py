@@ -1,0 +1,81 @@
+"""The documentation: the site builds without a warning, and the README stays a front page whose links resolve."""
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+from urllib.parse import unquote
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+MAX_README_LINES = 200
+SETUP_COMMANDS = (
+    'python3 -m venv .venv && . .venv/bin/activate && pip install -c constraints.txt -e ".[dev]" && python scripts/run.py',
+    "python -m pytest -q",
+)
+HEADLINE_MARKERS = ("<!-- headline:begin -->", "<!-- headline:end -->")
+# [text](target) and ![alt](target), with an optional "title"; reference-style definitions `[id]: target`.
+INLINE_LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
+REFERENCE_LINK = re.compile(r"^\s{0,3}\[[^\]]+\]:\s*<?(\S+?)>?(?:\s+.*)?$", re.MULTILINE)
+FENCE = re.compile(r"^(```|~~~).*?^\1", re.MULTILINE | re.DOTALL)
+
+
+def _readme() -> str:
+    return README.read_text(encoding="utf-8")
+
+
+def test_site_builds_strict(tmp_path):
+    """`mkdocs build --strict`: every nav page exists, every link and anchor between pages resolves, and the API
+    reference's modules load (mkdocstrings)."""
+    pytest.importorskip("mkdocs")
+    pytest.importorskip("material")
+    pytest.importorskip("mkdocstrings")
+    env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=ROOT, capture_output=True, text=True, env=env, timeout=300,
+    )
+    assert proc.returncode == 0, f"mkdocs build --strict failed:\n{proc.stdout}\n{proc.stderr}"
+    assert (tmp_path / "site" / "index.html").is_file()
+    assert "WARNING" not in proc.stderr, proc.stderr
+
+
+def test_readme_is_a_front_page():
+    text = _readme()
+    lines = text.splitlines()
+    assert len(lines) <= MAX_README_LINES, f"README.md has {len(lines)} lines (at most {MAX_README_LINES})"
+    for command in SETUP_COMMANDS:
+        assert any(line.strip() == command for line in lines), f"README.md lacks the set-up command {command!r}"
+    begin, end = (text.find(m) for m in HEADLINE_MARKERS)
+    assert text.count(HEADLINE_MARKERS[0]) == 1 and text.count(HEADLINE_MARKERS[1]) == 1, "one headline block"
+    assert 0 <= begin < end, "the headline markers are missing or out of order"
+    assert "|" in text[begin:end], "the headline block holds no table"
+
+
+def _links(text: str) -> list[str]:
+    prose = FENCE.sub("", text)  # a link-like string inside a code block is not a link
+    return INLINE_LINK.findall(prose) + REFERENCE_LINK.findall(prose)
+
+
+def test_readme_links_resolve():
+    targets = _links(_readme())
+    assert targets, "README.md has no links"
+    broken = []
+    for target in targets:
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target, re.IGNORECASE) or target.startswith("#"):
+            continue  # a URL (http:, mailto:) or an anchor on the same page
+        path = unquote(target.split("#", 1)[0].split("?", 1)[0])
+        if path.startswith("/"):
+            broken.append(f"{target} (absolute: links in README.md must be relative)")
+        elif not (ROOT / path).exists():
+            broken.append(target)
+    assert not broken, "README.md links to missing files: " + ", ".join(broken)
+
+
+def test_link_finder_sees_links():
+    """The checker above is only as good as its pattern: it must find inline, image and reference links."""
+    sample = '[a](docs/x.md) ![b](docs/f.png "t") [c](https://e.org)\n[d]: LICENSE\n```\n[e](gone.md)\n```\n'
+    assert _links(sample) == ["docs/x.md", "docs/f.png", "https://e.org", "LICENSE"]
