@@ -47,7 +47,6 @@ import math
 import os
 import time
 
-
 import jax
 import jax.numpy as jnp
 import matplotlib.pyplot as plt

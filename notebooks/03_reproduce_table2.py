@@ -39,7 +39,6 @@ if "google.colab" in sys.modules:
 # ruff: noqa: E402
 import json
 import os
-from pathlib import Path
 
 import jax
 import matplotlib.pyplot as plt
