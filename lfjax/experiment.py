@@ -35,7 +35,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
 from lfjax.learner import Learner, make_learner
-from lfjax.monitor import LOG_FILE, TensorBoardWriter
+from lfjax.monitor import LOG_FILE, TensorBoardWriter, pack_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import git_commit, host_cpu, stamp
 
@@ -172,6 +172,7 @@ def _json_number(x: bool | int | float) -> bool | int | float | str:
 
 def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:
     for s in seeds:
+        unpack_log(out_dir / f"seed{s}")  # a finished run's log was packed; a resume appends to it again
         log = out_dir / f"seed{s}" / LOG_FILE
         if log.is_file():
             keep = [ln for ln in log.read_text().splitlines() if ln and json.loads(ln)["chunk"] <= last_chunk]
@@ -351,6 +352,7 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, confi
             "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,
         }
         (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))
+        pack_log(out_dir / f"seed{s}")
 
 
 __all__ = ["RunResult", "TrainingDiverged", "over_seeds", "params_hash", "parse_seeds", "run_experiment"]

@@ -1,6 +1,7 @@
 """Watching a run: each seed's per-chunk metrics read back from its log, and an optional TensorBoard writer.
 
-The log (`seed<k>/log.jsonl`, one JSON object per chunk) is the record; TensorBoard (`--tensorboard`, the
+The log (`seed<k>/log.jsonl`, one JSON object per chunk, appended as the run trains; compressed to
+`log.jsonl.gz` once the run finishes, byte-reproducibly) is the record; TensorBoard (`--tensorboard`, the
 `tensorboard` extra: tensorboardX) mirrors its scalar metrics under `seed<k>/tensorboard/`, at the seed's
 env-step count, for `tensorboard --logdir RUN_DIR`.
 """
@@ -14,17 +15,45 @@ from pathlib import Path
 LOG_FILE = "log.jsonl"
 
 
+PACKED_LOG_FILE = LOG_FILE + ".gz"
+
+
+def log_file(seed_dir: str | Path) -> Path | None:
+    """The seed's log: `log.jsonl` while it trains, `log.jsonl.gz` once finished; None if neither exists."""
+    seed_dir = Path(seed_dir)
+    for name in (LOG_FILE, PACKED_LOG_FILE):
+        if (seed_dir / name).is_file():
+            return seed_dir / name
+    return None
+
+
+def read_log_text(seed_dir: str | Path) -> str:
+    """The log's text, one JSON object per line, from either file."""
+    path = log_file(seed_dir)
+    if path is None:
+        raise ValueError(f"{str(seed_dir)!r} holds no {LOG_FILE} (nor {PACKED_LOG_FILE})")
+    return gzip.decompress(path.read_bytes()).decode() if path.suffix == ".gz" else path.read_text()
+
+
 def read_log(seed_dir: str | Path) -> list[dict]:
     """A seed's chunk rows, oldest first, from `log.jsonl` or a compressed `log.jsonl.gz`."""
-    seed_dir = Path(seed_dir)
-    plain, packed = seed_dir / LOG_FILE, seed_dir / (LOG_FILE + ".gz")
+    return [json.loads(line) for line in read_log_text(seed_dir).splitlines() if line.strip()]
+
+
+def pack_log(seed_dir: str | Path) -> None:
+    """`log.jsonl` → `log.jsonl.gz` (no timestamp in the header: the same log gives the same bytes)."""
+    plain = Path(seed_dir) / LOG_FILE
     if plain.is_file():
-        text = plain.read_text()
-    elif packed.is_file():
-        text = gzip.decompress(packed.read_bytes()).decode()
-    else:
-        raise ValueError(f"{str(seed_dir)!r} holds no {LOG_FILE} (nor {LOG_FILE}.gz)")
-    return [json.loads(line) for line in text.splitlines() if line.strip()]
+        (Path(seed_dir) / PACKED_LOG_FILE).write_bytes(gzip.compress(plain.read_bytes(), compresslevel=9, mtime=0))
+        plain.unlink()
+
+
+def unpack_log(seed_dir: str | Path) -> None:
+    """`log.jsonl.gz` → `log.jsonl`, so a resumed run appends to it."""
+    packed = Path(seed_dir) / PACKED_LOG_FILE
+    if packed.is_file():
+        (Path(seed_dir) / LOG_FILE).write_bytes(gzip.decompress(packed.read_bytes()))
+        packed.unlink()
 
 
 class TensorBoardWriter:
@@ -50,4 +79,5 @@ class TensorBoardWriter:
             w.close()
 
 
-__all__ = ["LOG_FILE", "TensorBoardWriter", "read_log"]
+__all__ = ["LOG_FILE", "PACKED_LOG_FILE", "TensorBoardWriter", "log_file", "pack_log", "read_log", "read_log_text",
+           "unpack_log"]

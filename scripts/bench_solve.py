@@ -35,6 +35,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from lfjax.evaluate import SOLVED_EPISODES, SOLVED_SUCCESS, is_solved
     from lfjax.experiment import parse_seeds
+    from lfjax.monitor import read_log
     from lfjax.provenance import command_line, stamp
 
     try:
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
             print(res.stderr[-3000:], file=sys.stderr)
             return 1
         ev = json.loads((out / "eval_final.json").read_text())["results"][f"seed{s}"]
-        last = json.loads((out / f"seed{s}" / "log.jsonl").read_text().splitlines()[-1])
+        last = read_log(out / f"seed{s}")[-1]
         hard, fresh = ev["hard"]["success_rate"], ev["generalization"]["success_rate"]
         # the project's definition of solved (lfjax.evaluate.is_solved), at its episode count
         solved = args.episodes >= SOLVED_EPISODES and is_solved({"hard": hard, "generalization": fresh})

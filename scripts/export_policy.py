@@ -235,7 +235,8 @@ def write_index(folder: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     mode = ap.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--run", help="a run's seed directory (seed<k>/policy.msgpack) or a policy .msgpack file")
+    mode.add_argument("--policy", "--run", dest="run",
+                      help="a run's seed directory (seed<k>/policy.msgpack) or a policy .msgpack file")
     mode.add_argument("--index", help="a folder of exported policies: (re)write its index.md table")
     mode.add_argument("--headline", action="store_true", help="export every headline policy into results/exported/")
     ap.add_argument("--out", help="output folder (weights.npz, policy.json)")

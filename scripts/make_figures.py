@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Regenerate every table and figure of the reproduction from committed files only.
 
-Inputs: results/runs/<variant>/seed<k>/{policy.msgpack, log.jsonl} (trained policies, params only) and the
+Inputs: results/runs/<variant>/seed<k>/{policy.msgpack, log.jsonl.gz} (trained policies, params only) and the
 baseline controllers. Outputs: results/table2.json, results/table2.md, results/figures/{fig3_success.png,
 learning_curves.png}. Every policy is re-evaluated with the fixed evaluation key (cached per policy file
 hash in results/eval_cache/, so a rerun with unchanged policies is fast).
@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_profiles, snapshot_aggregate
+from lfjax.monitor import log_file, read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
@@ -86,10 +87,6 @@ def trained_at(run: Path) -> dict:
             if cpu and cpu not in cpus:
                 cpus.append(cpu)
     return {"git_commits": commits, "cpus": cpus}
-
-
-def read_log(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
 def plateau_episode(log: list[dict], frac: float = 0.95) -> dict | None:
@@ -167,8 +164,8 @@ def main() -> None:
             per_seed[seed_dir.name] = evaluate_cached(f"{v}_{seed_dir.name}", lambda p=seed_dir: lfjax.load_policy(p),
                                                       _file_hash(pf), args.episodes)
             # A validation-selected seed (selection.json) carries its source run's log: that curve is drawn once.
-            if (seed_dir / "log.jsonl").is_file() and not (seed_dir / "selection.json").is_file():
-                logs.setdefault(v, {})[seed_dir.name] = read_log(seed_dir / "log.jsonl")
+            if log_file(seed_dir) is not None and not (seed_dir / "selection.json").is_file():
+                logs.setdefault(v, {})[seed_dir.name] = read_log(seed_dir)
         if per_seed:
             table["variants"][v] = {"per_seed": per_seed, "aggregate": aggregate(per_seed), "trained_at": trained_at(runs / v)}
             snaps = runs / v / "snapshots_eval.json"
@@ -323,7 +320,7 @@ def render_markdown(table: dict) -> str:
         lines.append("")
     if table.get("training_phases"):
         lines += ["## Training per curriculum phase (paper-protocol runs)", "",
-                  "Per seed and phase, from `seed<k>/log.jsonl`: the best training success window (last 100 "
+                  "Per seed and phase, from `seed<k>/log.jsonl.gz`: the best training success window (last 100 "
                   "episodes) with the episode count where it occurred, and the median over the phase of the mean "
                   "replayed Q per chunk. Final: the last window. First 80%: the episode count of the first window at 80% or "
                   "more.", "",

@@ -130,7 +130,7 @@ def table(results: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", action="append", default=[], help="LABEL=DIR (repeatable)")
+    ap.add_argument("--policy", "--run", dest="run", action="append", default=[], help="LABEL=DIR (repeatable)")
     ap.add_argument("--merge", action="append", default=[],
                     help="an earlier robustness JSON whose runs join this one's (repeatable; no new measurement)")
     ap.add_argument("--episodes", type=int, default=200)

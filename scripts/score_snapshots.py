@@ -8,7 +8,7 @@ decide a row: `<run>/snapshots_eval.json`.
 For every seed, the snapshots `seed<k>/snapshots/ep<E>.msgpack` with E ≥ (the seed's final episode count −
 `--last-episodes`) are rolled out greedily on Hard and fresh geometries with the evaluation key (the same
 episodes for every snapshot, all of a seed's snapshots in one vmapped program). The row reports, per seed, the
-mean over those snapshots, and across seeds the mean of the seed means. `--seeds 3..4` scores only those seeds
+mean over those snapshots, and across seeds the mean of the seed means. `--seed 3..4` scores only those seeds
 (a row whose first seeds were trained without snapshots); Table 2 then says how many seeds its snapshots
 cover. These are reporting numbers: nothing is chosen with them (selection uses the validation key,
 `scripts/select_policy.py`).
@@ -28,8 +28,9 @@ GEOMETRIES = ("hard", "generalization")
 
 def final_episodes(seed_dir: Path) -> int:
     """The seed's final episode count, from the last line of its training log."""
-    lines = (seed_dir / "log.jsonl").read_text().strip().splitlines()
-    return int(json.loads(lines[-1])["episodes"])
+    from lfjax.monitor import read_log
+
+    return int(read_log(seed_dir)[-1]["episodes"])
 
 
 def snapshot_files(snap_dir: Path, last_from: int) -> list[tuple[int, Path]]:
@@ -55,20 +56,18 @@ def pick_seeds(run: Path, wanted: str | None) -> list[Path]:
     """The run's seed<k> folders with a training log; with `wanted` (`3..4`, `0,2`), exactly those seeds — for a
     row whose earlier seeds were trained before snapshots existed."""
     from lfjax.experiment import parse_seeds
+    from lfjax.monitor import log_file
 
-    seeds = sorted(p for p in run.glob("seed*") if (p / "log.jsonl").is_file())
+    seeds = sorted(p for p in run.glob("seed*") if log_file(p) is not None)
     if not seeds:
-        raise ValueError(f"--run {str(run)!r} holds no seed<k>/log.jsonl")
+        raise ValueError(f"--run {str(run)!r} holds no seed<k>/log.jsonl(.gz)")
     if wanted is None:
         return seeds
-    try:
-        names = [f"seed{k}" for k in parse_seeds(wanted)]
-    except ValueError as err:
-        raise ValueError(str(err).replace("--seed ", "--seeds ", 1)) from None
+    names = [f"seed{k}" for k in parse_seeds(wanted)]
     have = {p.name: p for p in seeds}
     missing = [n for n in names if n not in have]
     if missing:
-        raise ValueError(f"--seeds {wanted!r}: {', '.join(missing)} not in --run {str(run)!r} (it has "
+        raise ValueError(f"--seed {wanted!r}: {', '.join(missing)} not in --policy {str(run)!r} (it has "
                          f"{', '.join(sorted(have))})")
     return [have[n] for n in names]
 
@@ -104,10 +103,11 @@ def score_run(run: Path, snapshots: list[Path], last_episodes: int, episodes: in
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", required=True, help="the variant directory (seed<k>/log.jsonl; the JSON goes here)")
+    ap.add_argument("--policy", "--run", dest="run", required=True,
+                    help="the variant directory (seed<k>/log.jsonl; the JSON goes here)")
     ap.add_argument("--snapshots", action="append", default=None,
                     help="a folder holding seed<k>/snapshots/; repeat it for a run trained in legs (default: --run)")
-    ap.add_argument("--seeds", default=None,
+    ap.add_argument("--seed", "--seeds", dest="seeds", default=None,
                     help="score only these seeds, e.g. 3..4 (default: every seed<k> of --run)")
     ap.add_argument("--last-episodes", type=int, default=5000)
     ap.add_argument("--episodes", type=int, default=200, help="episodes per geometry and snapshot")

@@ -26,6 +26,7 @@ import numpy as np
 from lfjax.env.env import SUCCESS
 from lfjax.evaluate import VALIDATION_KEY, episode_distribution, rollout_episodes
 from lfjax.experiment import SNAPSHOT_DIR
+from lfjax.monitor import log_file
 from lfjax.policy import POLICY_FILE, Policy, load_policy
 from lfjax.provenance import git_commit
 
@@ -70,7 +71,7 @@ def select_seed(seed_dir: Path, episodes: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", required=True, help="a training output directory (with seed<k>/snapshots/)")
+    ap.add_argument("--policy", "--run", dest="run", required=True, help="a training output directory (with seed<k>/snapshots/)")
     ap.add_argument("--out", required=True, help="where the selected policies go (a variant directory)")
     ap.add_argument("--episodes", type=int, default=200, help="validation episodes per setting and snapshot")
     args = ap.parse_args()
@@ -87,8 +88,8 @@ def main() -> None:
         dst.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(sel["files"][sel["best"]], dst / POLICY_FILE)
         # The training curve is the source run's; its summary.json is not copied (it describes the final params).
-        if (seed_dir / "log.jsonl").is_file():
-            shutil.copyfile(seed_dir / "log.jsonl", dst / "log.jsonl")
+        if (log := log_file(seed_dir)) is not None:
+            shutil.copyfile(log, dst / log.name)
         record = {k: sel[k] for k in ("selected", "score", "validation")}
         record.update(episodes=args.episodes, validation_key=VALIDATION_KEY, settings=list(SETTINGS),
                       rule="max mean validation success over settings; ties → latest", source=str(seed_dir),

@@ -2,7 +2,9 @@
 """Time to solve: greedy Hard and fresh-geometry success of a run's policy snapshots against the wall-clock
 seconds (and env steps) of training at which each was taken. Prints a table, writes JSON and a figure.
 
-    python scripts/time_to_solve.py --run pqn=/work/tts/pqn --episodes 200 \\
+    python scripts/bench_solve.py --config configs/pqn_snapshots.yaml --seed 0..4 \\
+        --out $LFJAX_RUNS/tts/solve.json --runs $LFJAX_RUNS/tts/pqn      # seeds trained alone, with snapshots
+    python scripts/time_to_solve.py --run pqn=$LFJAX_RUNS/tts/pqn \\
         --out results/time_to_solve.json --figure results/figures/time_to_solve.png
 
 `--run LABEL=DIR` (repeatable) names a run whose seeds kept snapshots (`snapshot_every`); DIR may also hold
@@ -35,8 +37,9 @@ def seed_dirs(run: Path) -> list[Path]:
 def seed_curve(seed_dir: Path, episodes: int, key) -> list[dict]:
     """One point per snapshot: wall_s, env_steps, episodes and greedy success on GEOMS."""
     import lfjax
+    from lfjax.monitor import read_log
 
-    log = {r["episodes"]: r for r in map(json.loads, (seed_dir / "log.jsonl").read_text().splitlines())}
+    log = {r["episodes"]: r for r in read_log(seed_dir)}
     points = []
     for snap in sorted((seed_dir / "snapshots").glob("ep*.msgpack")):
         row = log[int(snap.stem[2:])]
@@ -86,7 +89,7 @@ def plot(data: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = plt.get_cmap("tab10").colors
     for ax, g in zip(axes, GEOMS):
         for i, (label, seeds) in enumerate(data["runs"].items()):
             for j, d in enumerate(seeds.values()):
@@ -108,11 +111,11 @@ def plot(data: dict, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", action="append", default=[], help="LABEL=DIR (repeatable)")
+    ap.add_argument("--policy", "--run", dest="run", action="append", default=[], help="LABEL=DIR (repeatable)")
     ap.add_argument("--merge", action="append", default=[],
                     help="an earlier output JSON whose scored seeds are kept (repeatable; same episodes and key)")
-    ap.add_argument("--episodes", type=int, default=200)
-    ap.add_argument("--target", type=float, default=0.99)
+    ap.add_argument("--episodes", type=int, default=None, help="per snapshot and geometry (default: solved's 500)")
+    ap.add_argument("--target", type=float, default=None, help="success both must reach (default: solved's 0.99)")
     ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluate.EVAL_KEY)")
     ap.add_argument("--out", default=str(ROOT / "results" / "time_to_solve.json"))
     ap.add_argument("--figure", default=str(ROOT / "results" / "figures" / "time_to_solve.png"))
@@ -129,12 +132,14 @@ def main(argv: list[str] | None = None) -> int:
 
     import jax
 
-    from lfjax.evaluate import EVAL_KEY
-    from lfjax.provenance import git_commit
+    from lfjax.evaluate import EVAL_KEY, SOLVED_EPISODES, SOLVED_SUCCESS
+    from lfjax.provenance import command_line, stamp
 
+    args.episodes = SOLVED_EPISODES if args.episodes is None else args.episodes
+    args.target = SOLVED_SUCCESS if args.target is None else args.target
     key = jax.random.PRNGKey(EVAL_KEY if args.key is None else args.key)
-    data = {"command": "python scripts/time_to_solve.py " + " ".join(argv or sys.argv[1:]), "git_commit": git_commit(),
-            "episodes": args.episodes, "target": args.target, "key": EVAL_KEY if args.key is None else args.key,
+    data = {**stamp(command_line("python scripts/time_to_solve.py", argv)), "episodes": args.episodes,
+            "target": args.target, "key": EVAL_KEY if args.key is None else args.key,
             "runs": {}, "summary": {}, "merged": []}
     for path in args.merge:  # seeds scored by an earlier call (e.g. while another run was still training)
         old = json.loads(Path(path).read_text())

@@ -57,7 +57,7 @@ land() {  # $1 = variant
   cp "$src/run.json" "$dst/run$tag.json"
   for s in $(seed_dirs); do
     mkdir -p "$dst/$s"
-    cp "$src/$s/policy.msgpack" "$src/$s/log.jsonl" "$src/$s/summary.json" "$dst/$s/"
+    cp "$src/$s/policy.msgpack" "$src/$s"/log.jsonl* "$src/$s/summary.json" "$dst/$s/"
   done
   python scripts/evaluate.py --run "$dst" --geometry all --episodes "$EVAL_EPISODES"
 }

@@ -79,3 +79,29 @@ def test_link_finder_sees_links():
     """The checker above is only as good as its pattern: it must find inline, image and reference links."""
     sample = '[a](docs/x.md) ![b](docs/f.png "t") [c](https://e.org)\n[d]: LICENSE\n```\n[e](gone.md)\n```\n'
     assert _links(sample) == ["docs/x.md", "docs/f.png", "https://e.org", "LICENSE"]
+
+
+def _headline_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("headline", ROOT / "scripts" / "headline.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_readme_headline_is_read_from_the_result_files(tmp_path):
+    """The README's headline block is exactly what scripts/headline.py renders from results/table2.json and
+    results/pqn_solve.json (rerun `python scripts/headline.py --write` after regenerating either)."""
+    headline = _headline_module()
+    assert headline.readme_block() == headline.render(), "README headline differs from the result files"
+    # and the check can fail: a changed number in a copy of the results is seen
+    import json
+    import shutil
+
+    for name in ("table2.json", "pqn_solve.json"):
+        shutil.copy(ROOT / "results" / name, tmp_path / name)
+    solve = json.loads((tmp_path / "pqn_solve.json").read_text())
+    solve["summary"]["solved"] -= 1
+    (tmp_path / "pqn_solve.json").write_text(json.dumps(solve))
+    assert headline.render(tmp_path) != headline.readme_block()

@@ -12,6 +12,7 @@ import pytest
 from lfjax.analysis import aggregate, snapshot_aggregate
 from lfjax.config import load_config
 from lfjax.experiment import run_experiment
+from lfjax.monitor import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -128,7 +129,7 @@ def test_snapshots_and_validation_selection(tiny_results, tmp_path):
     run, out = tmp_path / "run", tmp_path / "selected"
     shutil.copytree(tiny_results / "runs" / "full", run)  # the scripts below write into the run
     snaps = sorted((run / "seed0" / "snapshots").glob("ep*.msgpack"))
-    live = [json.loads(ln)["live_steps"] > 0 for ln in (run / "seed0" / "log.jsonl").read_text().splitlines()]
+    live = [row["live_steps"] > 0 for row in read_log(run / "seed0")]
     assert len(snaps) == sum(live) >= 2  # one per chunk while the seed trains
     # the last snapshot is the exported final policy
     final, last = lfjax.load_policy(run / "seed0"), lfjax.load_policy(snaps[-1])
@@ -180,9 +181,9 @@ def test_score_snapshots_scores_the_seeds_asked_for(tmp_path):
         (tmp_path / f"seed{k}" / "log.jsonl").write_text("{}\n")
     assert [p.name for p in ss.pick_seeds(tmp_path, None)] == [f"seed{k}" for k in range(5)]
     assert [p.name for p in ss.pick_seeds(tmp_path, "3..4")] == ["seed3", "seed4"]
-    with pytest.raises(ValueError, match=r"--seeds '4..5': seed5 not in --run"):
+    with pytest.raises(ValueError, match=r"--seed '4..5': seed5 not in --policy"):
         ss.pick_seeds(tmp_path, "4..5")
-    with pytest.raises(ValueError, match="--seeds must look like"):
+    with pytest.raises(ValueError, match="--seed must look like"):
         ss.pick_seeds(tmp_path, "three")
 
 
@@ -199,7 +200,7 @@ def test_train_queue_trains_lands_and_skips(tmp_path):
     r = queue("smoke")
     assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
     landed = tmp_path / "results" / "smoke"
-    assert {p.name for p in (landed / "seed0").iterdir()} == {"policy.msgpack", "log.jsonl", "summary.json"}
+    assert {p.name for p in (landed / "seed0").iterdir()} == {"policy.msgpack", "log.jsonl.gz", "summary.json"}
     assert json.loads((landed / "run.json").read_text())["command"].endswith("--no-progress --eval-episodes 0")
     assert json.loads((landed / "eval_all.json").read_text())["results"]["seed0"]["hard"]["num_episodes"] == 3
     assert "smoke (seeds0-0): landed already, skipped" in queue("smoke").stdout

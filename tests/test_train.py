@@ -16,6 +16,7 @@ import pytest
 import lfjax
 from lfjax.config import load_config
 from lfjax.experiment import TrainingDiverged, params_hash, run_experiment
+from lfjax.monitor import read_log_text
 from lfjax.provenance import host_cpu
 from lfjax.train import Learner
 
@@ -71,7 +72,8 @@ def test_run_exports_policies_and_logs(smoke_run):
     out, res = smoke_run
     assert res.status == "finished"
     for s in (0, 1):
-        lines = (out / f"seed{s}" / "log.jsonl").read_text().splitlines()
+        assert not (out / f"seed{s}" / "log.jsonl").exists()  # a finished run's log is packed
+        lines = read_log_text(out / f"seed{s}").splitlines()
         assert len(lines) == res.chunks and json.loads(lines[-1])["finished"] is True
         row = json.loads(lines[-1])  # the formation metrics of world.md §17, one per follower
         assert len(row["spacing_rmse"]) == 1 and 0 <= row["spacing_rmse"][0] < 1
@@ -130,7 +132,7 @@ def test_sigterm_then_sigkill_then_resume_match_uninterrupted_run(tmp_path, smok
     res = _run([*args, "--resume"])
     assert res.returncode == 0, res.stderr[-2000:]
     assert _final_hashes(out, [0, 1]) == want  # same config + seed ⇒ the same bits, across both stops
-    chunks = [json.loads(ln)["chunk"] for ln in log.read_text().splitlines()]
+    chunks = [json.loads(ln)["chunk"] for ln in read_log_text(out / "seed0").splitlines()]
     assert chunks == list(range(1, smoke_run[1].chunks + 1))  # no chunk logged twice or lost
     run = json.loads((out / "run.json").read_text())
     assert [r["chunk"] for r in run["resumes"]][0] == stopped and len(run["resumes"]) == 2

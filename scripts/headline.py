@@ -1,0 +1,81 @@
+#!/usr/bin/env python
+"""The README's headline table, read from result files: `results/table2.json` (every committed policy
+re-evaluated by `scripts/make_figures.py`) and `results/pqn_solve.json` (the default trained from scratch,
+`scripts/bench_solve.py`). Prints the block; `--write` puts it between the README's headline markers.
+
+    python scripts/headline.py            # print
+    python scripts/headline.py --write    # update README.md (tests/test_docs.py checks they agree)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BEGIN, END = "<!-- headline:begin -->", "<!-- headline:end -->"
+# (row label, variant in table2.json): the paper's Full, our best DQN variant, the default learner
+ROWS = (("Full: the paper's architecture and protocol", "full"),
+        ("best DQN variant (`robust_lr_val`, ours)", "robust_lr_val"),
+        ("PQN, the default (`configs/pqn.yaml`)", "pqn"))
+
+
+def _cell(agg: dict) -> str:
+    lo, hi = agg["success_rate_ci95_seeds"] or [agg["success_rate"]] * 2
+    return f"{100 * agg['success_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
+def _paper(value: float | None) -> str:
+    return "–" if value is None else f"{value:g}%"
+
+
+def render(results: Path = ROOT / "results") -> str:
+    """The markdown block (without the markers)."""
+    table = json.loads((results / "table2.json").read_text())
+    solve = json.loads((results / "pqn_solve.json").read_text())
+    lines = ["| row | paper: Hard | lfjax: Hard | paper: fresh geometries | lfjax: fresh geometries | seeds | trained at |",
+             "|---|---|---|---|---|---|---|"]
+    for label, v in ROWS:
+        d, paper = table["variants"][v], table["paper"].get(v, {})
+        commits = ", ".join(f"`{c[:7]}`" for c in d.get("trained_at", {}).get("git_commits", [])) or "–"
+        lines.append(f"| {label} | {_paper(paper.get('success'))} | {_cell(d['aggregate']['hard'])} | "
+                     f"{_paper(paper.get('generalization'))} | {_cell(d['aggregate']['generalization'])} | "
+                     f"{d['aggregate']['hard']['seeds']} | {commits} |")
+    s = solve["summary"]
+    cpu = solve["cpu"].split(";")[0]
+    lines += ["", f"Evaluated by `{table['command']}` at `{table['git_commit'][:7]}` on {table['cpu'].split(';')[0]} "
+              f"({table['episodes']} greedy episodes per seed and geometry, the evaluation key; mean over seeds "
+              "[95% stratified-bootstrap interval]). The default from scratch (`results/pqn_solve.json`, "
+              f"`{solve['git_commit'][:7]}`, {cpu}): **{s['solved']} of {s['seeds']} seeds solved** (Hard and fresh "
+              f"geometries both ≥ 99%), {s['wall_s_median']:.0f} s median per seed "
+              f"({s['wall_s_mean']:.0f} s mean, {s['wall_s_max']:.0f} s max), compile and evaluation included; "
+              f"lowest seed: Hard {100 * s['hard_min']:.1f}%, fresh {100 * s['generalization_min']:.1f}%."]
+    return "\n".join(lines)
+
+
+def readme_block(readme: Path = ROOT / "README.md") -> str:
+    """What the README holds between the markers."""
+    text = readme.read_text()
+    return text[text.index(BEGIN) + len(BEGIN):text.index(END)].strip("\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--write", action="store_true", help="replace the README's headline block")
+    args = ap.parse_args(argv)
+    block = render()
+    if args.write:
+        readme = ROOT / "README.md"
+        text = readme.read_text()
+        head, tail = text[:text.index(BEGIN) + len(BEGIN)], text[text.index(END):]
+        readme.write_text(f"{head}\n{block}\n{tail}")
+        print("wrote README.md")
+    else:
+        print(block)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

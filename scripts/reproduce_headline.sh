@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Every number of the README's headline, regenerated from today's code in one command (≈ 45 min on 2 cores;
+# nothing else should run meanwhile, the first two steps are timings):
+#   1. the default from scratch, seeds 0..7 each alone   → results/pqn_solve.json, results/runs/pqn/seed<k>/
+#   2. seeds 0..4 again with policy snapshots            → $LFJAX_RUNS/tts/ (not committed: ≈ 20 MB per seed)
+#   3. time to solve from those snapshots                → results/time_to_solve.json, results/figures/time_to_solve.png
+#   4. every committed policy re-evaluated (Table 2)     → results/eval_cache/, results/table2.{json,md}, results/figures/
+#   5. the exported headline policies                    → results/exported/ (not committed)
+#   6. the README's headline block                       → README.md
+# Usage: scripts/reproduce_headline.sh [STEP ...]   (default: all six, in order)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+RUNS="${LFJAX_RUNS:-runs}"
+steps=("$@")
+[ ${#steps[@]} -gt 0 ] || steps=(1 2 3 4 5 6)
+for step in "${steps[@]}"; do
+  echo "== step $step ($(date -u +%H:%M:%S))"
+  case "$step" in
+    1) python scripts/bench_solve.py --config configs/pqn.yaml --seed 0..7 --out results/pqn_solve.json --runs results/runs/pqn ;;
+    2) rm -rf "$RUNS/tts"
+       python scripts/bench_solve.py --config configs/pqn_snapshots.yaml --seed 0..4 --out "$RUNS/tts/solve.json" --runs "$RUNS/tts/pqn" ;;
+    3) python scripts/time_to_solve.py --run "pqn=$RUNS/tts/pqn" --out results/time_to_solve.json --figure results/figures/time_to_solve.png ;;
+    4) rm -rf results/eval_cache
+       python scripts/make_figures.py --episodes 500 > /dev/null ;;
+    5) python scripts/export_policy.py --headline ;;
+    6) python scripts/headline.py --write ;;
+    *) echo "unknown step $step (1..6)" >&2; exit 2 ;;
+  esac
+done
