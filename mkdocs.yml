@@ -61,6 +61,9 @@ markdown_extensions:
   - pymdownx.highlight:
       anchor_linenums: true
   - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
   - pymdownx.tabbed:
       alternate_style: true
 
@@ -80,7 +83,7 @@ nav:
   - Results:
       - Findings: findings.md
       - The paper vs ours: paper_vs_ours.md
-      - "PQN: the task in ≈ 100 s": pqn.md
+      - "PQN, the default learner": pqn.md
       - Platoons: platoons.md
   - Reference:
       - The world (specification): world.md

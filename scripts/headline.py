@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """The README's headline table, read from result files: `results/table2.json` (every committed policy
 re-evaluated by `scripts/make_figures.py`) and `results/pqn_solve.json` (the default trained from scratch,
-`scripts/bench_solve.py`). Prints the block; `--write` puts it between the README's headline markers.
+`scripts/bench_solve.py`). Prints the block; `--write` puts it between the README's headline markers and draws its figure
+(`docs/figures/headline.png`).
 
     python scripts/headline.py            # print
     python scripts/headline.py --write    # update README.md (tests/test_docs.py checks they agree)
@@ -39,7 +40,8 @@ def render(results: Path = ROOT / "results") -> str:
              "|---|---|---|---|---|---|---|"]
     for label, v in ROWS:
         d, paper = table["variants"][v], table["paper"].get(v, {})
-        commits = ", ".join(f"`{c[:7]}`" for c in d.get("trained_at", {}).get("git_commits", [])) or "–"
+        commits = [f"`{c[:7]}`" for c in d.get("trained_at", {}).get("git_commits", [])]
+        commits = f"{commits[0]} … {commits[-1]} ({len(commits)} commits)" if len(commits) > 2 else ", ".join(commits) or "–"
         lines.append(f"| {label} | {_paper(paper.get('success'))} | {_cell(d['aggregate']['hard'])} | "
                      f"{_paper(paper.get('generalization'))} | {_cell(d['aggregate']['generalization'])} | "
                      f"{d['aggregate']['hard']['seeds']} | {commits} |")
@@ -53,6 +55,46 @@ def render(results: Path = ROOT / "results") -> str:
               f"({s['wall_s_mean']:.0f} s mean, {s['wall_s_max']:.0f} s max), compile and evaluation included; "
               f"lowest seed: Hard {100 * s['hard_min']:.1f}%, fresh {100 * s['generalization_min']:.1f}%."]
     return "\n".join(lines)
+
+
+FIGURE = ROOT / "docs" / "figures" / "headline.png"
+
+
+def figure(results: Path = ROOT / "results", path: Path = FIGURE) -> Path:
+    """The headline rows as bars: the paper's number (hatched, where it gives one) beside lfjax's mean with its
+    95% interval, on Hard and on fresh geometries."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    table = json.loads((results / "table2.json").read_text())
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 2.6), sharey=True)
+    colours = plt.get_cmap("tab10")
+    for ax, (g, title, paper_key) in zip(axes, (("hard", "Hard", "success"),
+                                                ("generalization", "fresh geometries", "generalization"))):
+        for i, (_, v) in enumerate(ROWS):
+            agg = table["variants"][v]["aggregate"][g]
+            lo, hi = agg["success_rate_ci95_seeds"] or [agg["success_rate"]] * 2
+            m = 100 * agg["success_rate"]
+            ax.barh(i + 0.2, m, 0.38, xerr=[[m - 100 * lo], [100 * hi - m]], color=colours(i), capsize=3,
+                    label="lfjax" if i == 0 else None)
+            paper = table["paper"].get(v, {}).get(paper_key)
+            if paper is not None:
+                ax.barh(i - 0.2, paper, 0.38, color="white", edgecolor=colours(i), hatch="//",
+                        label="paper" if i == 0 else None)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlim(0, 105)
+        ax.set_xlabel("greedy success %")
+        ax.grid(axis="x", alpha=0.3)
+    axes[0].set_yticks(range(len(ROWS)), [label.split(" (")[0].split(":")[0] for label, _ in ROWS], fontsize=9)
+    axes[0].invert_yaxis()
+    axes[1].legend(loc="lower right", fontsize=8, frameon=True)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def readme_block(readme: Path = ROOT / "README.md") -> str:
@@ -71,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         text = readme.read_text()
         head, tail = text[:text.index(BEGIN) + len(BEGIN)], text[text.index(END):]
         readme.write_text(f"{head}\n{block}\n{tail}")
-        print("wrote README.md")
+        print(f"wrote README.md and {figure().relative_to(ROOT)}")
     else:
         print(block)
     return 0

@@ -54,6 +54,9 @@ def _file_hash(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
 
+EVALUATED: list[float] = []  # seconds of each evaluation this call made (a cached policy adds none)
+
+
 def evaluate_cached(name: str, make_policy, cache_key: str, episodes: int) -> dict:
     """Every geometry's metrics of one policy under the evaluation key, cached per policy file hash in
     results/eval_cache/ with the command, commit and CPU that evaluated it (an older cache without them is
@@ -66,19 +69,23 @@ def evaluate_cached(name: str, make_policy, cache_key: str, episodes: int) -> di
         data = json.loads(cache.read_text())
         if "results" in data and all(data.get(k) for k in ("command", "git_commit", "cpu")):
             return data["results"]
+    t = time.time()
     policy = make_policy()
     out = {g: lfjax.evaluate(policy, g, num_episodes=episodes) for g in GEOMETRIES}
+    EVALUATED.append(time.time() - t)
     cache.parent.mkdir(parents=True, exist_ok=True)
     payload = {**stamp(f"python scripts/make_figures.py --episodes {episodes} (evaluating {name})"), "policy": name,
-               "policy_sha256_16": cache_key, "episodes": episodes, "results": out}
+               "policy_sha256_16": cache_key, "episodes": episodes, "eval_wall_s": round(EVALUATED[-1], 2),
+               "results": out}
     cache.write_text(json.dumps(payload, indent=1) + "\n")
     return out
 
 
 def trained_at(run: Path) -> dict:
-    """The commits and CPUs that trained a run's policies, from its run records (run.json, run_seeds*.json)."""
+    """The commits and CPUs that trained a run's policies, from its run records (run.json, run_seeds*.json, or
+    seed<k>/run.json where each seed was trained alone)."""
     commits, cpus = [], []
-    for rec in sorted(run.glob("run*.json")):
+    for rec in sorted(run.glob("run*.json")) + sorted(run.glob("seed*/run.json")):  # bench_solve keeps one per seed
         meta = json.loads(rec.read_text())
         for leg in [meta, *meta.get("resumes", [])]:
             c, cpu = leg.get("git_commit"), (leg.get("cpu") or "").split(";")[0]
@@ -137,6 +144,7 @@ def main() -> None:
     args = ap.parse_args()
     RESULTS = Path(args.results)
 
+    t_start = time.time()
     import lfjax
     from lfjax.baselines import APFController, RandomPolicy, WaypointController
     from lfjax.provenance import git_commit, host_cpu
@@ -184,6 +192,8 @@ def main() -> None:
     table["training_phases"] = {v: {s: phase_summary(lg) for s, lg in logs[v].items()} for v in logs if v in ORDER}
 
     RESULTS.mkdir(exist_ok=True)
+    table["wall_s"] = round(time.time() - t_start, 1)  # this call, its evaluations included
+    table["evaluated_this_call"] = len(EVALUATED)  # 0 when every policy's evaluation was cached
     (RESULTS / "table2.json").write_text(json.dumps(table, indent=1) + "\n")
     (RESULTS / "table2.md").write_text(render_markdown(table))
     draw_figures(table, logs)

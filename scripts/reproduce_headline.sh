@@ -7,12 +7,14 @@
 #   4. every committed policy re-evaluated (Table 2)     → results/eval_cache/, results/table2.{json,md}, results/figures/
 #   5. the exported headline policies                    → results/exported/ (not committed)
 #   6. the README's headline block                       → README.md
-# Usage: scripts/reproduce_headline.sh [STEP ...]   (default: all six, in order)
+#   7. the headline rows on a key used for nothing else  → results/clean_test/
+# Usage: scripts/reproduce_headline.sh [STEP ...]   (default: all seven, in order)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS="${LFJAX_RUNS:-runs}"
 steps=("$@")
-[ ${#steps[@]} -gt 0 ] || steps=(1 2 3 4 5 6)
+[ ${#steps[@]} -gt 0 ] || steps=(1 2 3 4 5 6 7)
+CLEAN_KEY=313372026  # lfjax.evaluate.CLEAN_TEST_KEY
 for step in "${steps[@]}"; do
   echo "== step $step ($(date -u +%H:%M:%S))"
   case "$step" in
@@ -24,6 +26,10 @@ for step in "${steps[@]}"; do
        python scripts/make_figures.py --episodes 500 > /dev/null ;;
     5) python scripts/export_policy.py --headline ;;
     6) python scripts/headline.py --write ;;
-    *) echo "unknown step $step (1..6)" >&2; exit 2 ;;
+    7) for v in pqn robust_lr_val; do
+         python scripts/evaluate.py --policy "results/runs/$v" --geometry hard --episodes 500 --key $CLEAN_KEY --out "results/clean_test/${v}_hard.json"
+         python scripts/evaluate.py --policy "results/runs/$v" --geometry generalization --episodes 1000 --key $CLEAN_KEY --out "results/clean_test/${v}_generalization_1000.json"
+       done ;;
+    *) echo "unknown step $step (1..7)" >&2; exit 2 ;;
   esac
 done

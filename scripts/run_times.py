@@ -36,6 +36,7 @@ def legs(run: Path) -> list[dict]:
         meta = json.loads(rec.read_text())
         seeds = meta.get("seeds") or []
         dirs = [run / f"seed{s}" for s in seeds if log_file(run / f"seed{s}") is not None]
+        dirs = dirs or ([run] if log_file(run) is not None else [])  # a one-seed run kept flat (results/quick/)
         if not dirs:
             continue
         seconds = chunk_seconds(read_log(dirs[0]))  # the seeds of one leg share one program and one clock

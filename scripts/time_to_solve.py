@@ -90,19 +90,21 @@ def plot(data: dict, path: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
     colors = plt.get_cmap("tab10").colors
+    one_run = len(data["runs"]) == 1  # then a colour per seed, else a colour per run
     for ax, g in zip(axes, GEOMS):
         for i, (label, seeds) in enumerate(data["runs"].items()):
-            for j, d in enumerate(seeds.values()):
+            for j, (name, d) in enumerate(seeds.items()):
                 t = [p["wall_s"] for p in d["points"]]
-                ax.plot(t, [100 * p[g] for p in d["points"]], color=colors[i % len(colors)], alpha=0.75, lw=1.2,
-                        marker=".", ms=3, label=label if j == 0 else None)
+                colour = colors[(j if one_run else i) % len(colors)]
+                ax.plot(t, [100 * p[g] for p in d["points"]], color=colour, alpha=0.8, lw=1.2, marker=".", ms=3,
+                        label=f"{label} {name}" if one_run else (label if j == 0 else None))
         ax.set_xscale("log")
         ax.set_xlabel("wall-clock seconds of training (2 CPU cores)")
         ax.set_title(f"{g}: greedy success ({data['episodes']} episodes per point)", fontsize=9)
         ax.axhline(100 * data["target"], color="grey", lw=0.8, ls="--")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success %")
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -119,7 +121,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluate.EVAL_KEY)")
     ap.add_argument("--out", default=str(ROOT / "results" / "time_to_solve.json"))
     ap.add_argument("--figure", default=str(ROOT / "results" / "figures" / "time_to_solve.png"))
+    ap.add_argument("--replot", default=None, help="only redraw --figure from this output JSON")
     args = ap.parse_args(argv)
+    if args.replot:
+        plot(json.loads(Path(args.replot).read_text()), Path(args.figure))
+        return 0
     if not args.run and not args.merge:
         ap.error("give at least one --run LABEL=DIR or --merge JSON")
     runs = {}

@@ -50,7 +50,7 @@ export_policy = _module(ROOT / "scripts" / "export_policy.py", "export_policy")
 ros_node = _module(ROOT / "runtime" / "examples" / "ros2_leader_node.py", "ros2_leader_node")
 
 SOURCE = ROOT / "results" / "runs" / "pqn" / "seed0"
-RECORD_ENVS, RECORD_STEPS = 32, 160  # per geometry setting: 2 × 32 × 160 = 10,240 observations
+RECORD_ENVS, RECORD_STEPS = 16, 320  # per geometry: 2 × 16 × 320 = 10,240 observations, episodes through the door
 HAS_ONNX = importlib.util.find_spec("onnx") is not None and importlib.util.find_spec("onnxruntime") is not None
 needs_onnx = pytest.mark.skipif(not HAS_ONNX, reason="onnx / onnxruntime not installed")
 

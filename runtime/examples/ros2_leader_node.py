@@ -17,6 +17,11 @@ the goal last) — `odom_origin` [x, y, θ] (the odom frame's pose in the missio
 `scan_angle_offset` (rad, added to the scan's angles when the LiDAR is mounted rotated), `input_timeout`
 (s, default 0.5), `goal_radius` (m, default 0.30), `backend` (numpy | onnx).
 
+For a robot, use the ROS 2 package `runtime/ros2` (lfjax_ros2) instead: it adds what this single-file sketch
+lacks (sensor-data QoS for the scan, TwistStamped, an enable topic and a reset service, a latched arrival, the
+frame stack cleared after a pause, staleness from header stamps, frame checks, TF, the safety shield, a
+follower node and a launch file). This file stays as the shortest readable example of the runtime's use.
+
 Everything but `main()` is a pure function of plain values or message-like objects (anything with the
 fields of the ROS message), so it runs and is tested without ROS; rclpy is imported inside `main()` only.
 """

@@ -10,6 +10,8 @@
 from lfjax_runtime.network import q_values
 from lfjax_runtime.observation import Mission, ObservationConfig, relative_pose, resample_scan
 from lfjax_runtime.policy import LaserScan, LeaderPolicy
+from lfjax_runtime.shield import SafetyShield, ShieldConfig, ShieldDecision
 
-__all__ = ["LaserScan", "LeaderPolicy", "Mission", "ObservationConfig", "q_values", "relative_pose", "resample_scan"]
+__all__ = ["LaserScan", "LeaderPolicy", "Mission", "ObservationConfig", "SafetyShield", "ShieldConfig", "ShieldDecision",
+           "q_values", "relative_pose", "resample_scan"]
 __version__ = "0.1.0"
