@@ -351,7 +351,7 @@ def main(argv: list[str] | None = None) -> int:
     t = time.perf_counter()
     counts = run_numpy(args.examples, args.seed) if args.engine == "numpy" else run_hypothesis(args.examples, args.seed)
     seconds = time.perf_counter() - t
-    record = {**stamp(command_line("scripts/fuzz_shield.py", argv)), **{k: counts[k] for k in ("inputs", *CHECKS[:4])},
+    record = {**stamp(command_line("python scripts/fuzz_shield.py", argv)), **{k: counts[k] for k in ("inputs", *CHECKS[:4])},
               **{k: counts[k] for k in ("unusable_inputs", *CHECKS[4:])}, "engine": args.engine, "seed": args.seed,
               "seconds": round(seconds, 1), "config": _config_dict(), "reasons": counts["reasons"],
               "first_failures": counts["first_failures"]}
