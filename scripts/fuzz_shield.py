@@ -39,7 +39,7 @@ from lfjax_runtime.shield import STOPS, SafetyShield, ShieldConfig  # noqa: E402
 
 CHECKS = ("exceptions", "out_of_limit", "non_finite", "unusable_scan_not_stopped", "stale_not_stopped",
           "invalid_command_not_stopped", "obstacle_not_stopped", "rate_limit_violations")
-SPECIAL = (math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, -1e-300, 1e-300, 1e308, -1e308, 5e-324)
+EDGE_VALUES = (math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, -1e-300, 1e-300, 1e308, -1e308, 5e-324)
 
 
 def _float_or_none(x: Any) -> float | None:
@@ -178,7 +178,7 @@ def _structured(rng: np.random.Generator) -> dict:
     r = np.where(r > r_max, _pick(rng, (math.inf, r_max + 1.0, math.nan)), r)
     p = _pick(rng, (0.0, 0.0, 0.0, 0.0, 0.01, 0.05, 0.1, 0.3, 0.5, 0.99, 1.0))
     special = rng.random(n) < p
-    r = np.where(special, np.asarray(SPECIAL + (0.01, 0.2, -0.5))[rng.integers(0, len(SPECIAL) + 3, n)], r)
+    r = np.where(special, np.asarray(EDGE_VALUES + (0.01, 0.2, -0.5))[rng.integers(0, len(EDGE_VALUES) + 3, n)], r)
     kind = _pick(rng, ("f64", "f32", "list"))
     with np.errstate(over="ignore"):
         ranges = r.astype(np.float32) if kind == "f32" else (r.tolist() if kind == "list" else r)
@@ -191,7 +191,7 @@ def _structured(rng: np.random.Generator) -> dict:
 def _chaos(rng: np.random.Generator) -> dict:
     """Anything: odd types, shapes and lengths, headers from a pool of special and random values."""
     n = int(_pick(rng, (0, 1, 2, 3, rng.integers(0, 30), rng.integers(0, 400), rng.integers(0, 3000))))
-    pool = np.asarray(SPECIAL + (1.0, 2.5, 0.3))
+    pool = np.asarray(EDGE_VALUES + (1.0, 2.5, 0.3))
     vals = np.where(rng.random(n) < 0.5, pool[rng.integers(0, len(pool), n)], rng.uniform(-5, 15, n))
     kind = _pick(rng, ("f64", "f32", "list", "int", "uint8", "0d", "2d", "none", "str", "list_none", "bool", "empty",
                        "strlist", "nested"))
@@ -210,7 +210,7 @@ def _chaos(rng: np.random.Generator) -> dict:
         ranges = make[kind]()
 
     def header(pool_extra: tuple) -> Any:
-        return _pick(rng, SPECIAL + pool_extra + (rng.uniform(-10, 10), rng.normal(), None, "x", np.array([1.0, 2.0])))
+        return _pick(rng, EDGE_VALUES + pool_extra + (rng.uniform(-10, 10), rng.normal(), None, "x", np.array([1.0, 2.0])))
 
     inp = {"ranges": ranges, "angle_min": header((-math.pi, -2.0, 0.0, 1e300)),
            "angle_increment": header((math.radians(0.5), math.radians(6.0), 2 * math.pi / max(n, 1), 1e-12, 7.0)),
@@ -232,8 +232,8 @@ def random_input(rng: np.random.Generator, previous: dict | None = None) -> dict
     if rng.random() < 0.85:
         inp["v"], inp["omega"] = rng.uniform(-0.2, 0.7), rng.uniform(-1.3, 1.3)
     else:
-        inp["v"] = _pick(rng, SPECIAL + (0.5, 0.118, None, "0.5", np.float32(0.3), np.array(0.2), True))
-        inp["omega"] = _pick(rng, SPECIAL + (1.0, -1.0, 0.236, None, np.int64(1), np.array([0.1])))
+        inp["v"] = _pick(rng, EDGE_VALUES + (0.5, 0.118, None, "0.5", np.float32(0.3), np.array(0.2), True))
+        inp["omega"] = _pick(rng, EDGE_VALUES + (1.0, -1.0, 0.236, None, np.int64(1), np.array([0.1])))
     if previous is not None and rng.random() < 0.5:
         inp["v"], inp["omega"] = previous["v"], previous["omega"]
     if rng.random() < 0.3:

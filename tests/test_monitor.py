@@ -23,7 +23,8 @@ def test_packed_log_reads_the_same_and_is_reproducible(tmp_path):
     pack_log(b)
     assert log_file(a) == a / PACKED_LOG_FILE and not (a / "log.jsonl").exists()
     assert read_log(a) == ROWS
-    assert (a / PACKED_LOG_FILE).read_bytes() == (b / PACKED_LOG_FILE).read_bytes()  # no timestamp inside
+    packed = (a / PACKED_LOG_FILE).read_bytes()
+    assert packed == (b / PACKED_LOG_FILE).read_bytes() and packed[4:8] == bytes(4)  # the gzip header's mtime is 0
     unpack_log(a)
     assert (a / "log.jsonl").is_file() and read_log(a) == ROWS
     with pytest.raises(ValueError, match="holds no log.jsonl"):

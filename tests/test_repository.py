@@ -23,11 +23,7 @@ ABSOLUTE_PATH = re.compile(r"(^|[^A-Za-z0-9_.])/(" + "wo" + "rk|t" + "mp|ro" + "
 WORK_PERIOD = re.compile(r"\b[Ss]ess" + r"ions? [0-9]+|\b[Ii]ss" + r"ues? §?[0-9]+")
 
 # (path, the whole line) pairs that may match. Keep it short; say why for each entry.
-ALLOWED = {
-    # a .gitignore pattern with a leading slash is anchored at the repository root: the ignored `tmp/` folder
-    # beside pyproject.toml, not a folder of the machine
-    (".gitignore", "/" + "tmp/"),
-}
+ALLOWED: set[tuple[str, str]] = set()
 
 MAX_SHOWN = 20
 
