@@ -29,6 +29,7 @@ import datetime
 import json
 import os
 import pathlib
+import sys
 import time
 
 import jax
@@ -36,7 +37,7 @@ import jax.numpy as jnp
 
 from lfjax.env import EnvConfig, EnvParams, GeometryDistribution, LeaderFollowerEnv, curriculum, eval_params, geometry, lidar
 from lfjax.env.wrappers import AutoReset, AutoResetState, FrameStack, VmapEnv, make_training_env
-from lfjax.provenance import git_commit, package_dirty
+from lfjax.provenance import git_commit, host_cpu, package_dirty
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -239,7 +240,7 @@ def main() -> None:
         "platform": jax.default_backend(),
         "cpu_count": os.cpu_count(),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "git_commit": git_commit(),
+        "command": "python scripts/bench_env.py " + " ".join(sys.argv[1:]), "git_commit": git_commit(), "cpu": host_cpu(),
         "git_dirty_lfjax": package_dirty(),  # uncommitted changes to the package
     }
     path = pathlib.Path(args.out)

@@ -15,6 +15,7 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import optax
 from lfjax.agent.dqn import dqn_loss, update_target
 from lfjax.config import load_config
 from lfjax.experiment import over_seeds
-from lfjax.provenance import git_commit
+from lfjax.provenance import git_commit, host_cpu
 from lfjax.train import Learner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -184,8 +185,10 @@ def main() -> None:
     ap.add_argument("--pqn-config", default=str(ROOT / "configs" / "pqn.yaml"))
     ap.add_argument("--only", choices=("dqn", "pqn"), default=None, help="benchmark one learner only")
     args = ap.parse_args()
-    meta = {"jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
-            "platform": platform.platform(), "git_commit": git_commit(), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    meta = {"command": "python scripts/bench_train.py " + " ".join(sys.argv[1:]),
+            "jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
+            "platform": platform.platform(), "git_commit": git_commit(), "cpu": host_cpu(),
+            "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     pqn = {}
     if args.only != "dqn":
         pqn = {**bench_pqn(load_config(args.pqn_config), args.repeats), "pqn_config_file": args.pqn_config}

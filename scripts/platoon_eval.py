@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     import jax
 
     from lfjax.platoon import platoon_grid
-    from lfjax.provenance import git_commit
+    from lfjax.provenance import git_commit, host_cpu
 
     try:
         policies = dict(_load(p) for p in args.policy)
@@ -162,7 +162,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     out = {"command": "python scripts/platoon_eval.py " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:])),
-           "git_commit": git_commit(), "episodes": args.episodes, "wall_s": round(time.time() - t0, 1), "rows": rows}
+           "git_commit": git_commit(), "cpu": host_cpu(), "episodes": args.episodes, "wall_s": round(time.time() - t0, 1),
+           "rows": rows}
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=1) + "\n")

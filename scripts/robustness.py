@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     from lfjax.evaluate import EVAL_KEY
-    from lfjax.provenance import git_commit
+    from lfjax.provenance import git_commit, host_cpu
 
     key = EVAL_KEY if args.key is None else args.key
     t0 = time.time()
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     record = {"command": "python scripts/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "git_commit": git_commit(), "episodes": args.episodes, "key": key,
+              "git_commit": git_commit(), "cpu": host_cpu(), "episodes": args.episodes, "key": key,
               "runs": {k: str(v) for k, v in runs.items()}, "wall_s": round(time.time() - t0, 1),
               "merged": [{"file": f, "command": m["command"], "git_commit": m["git_commit"]}
                          for f, m in zip(args.merge, merged)],

@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.episodes < 1 or args.last_episodes < 1:
             raise ValueError("--episodes and --last-episodes must be ints in [1, inf)")
         from lfjax.evaluate import EVAL_KEY
-        from lfjax.provenance import git_commit
+        from lfjax.provenance import git_commit, host_cpu
 
         key = EVAL_KEY if args.key is None else args.key
         t0 = time.time()
@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     record = {"command": "python scripts/score_snapshots.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "git_commit": git_commit(), "last_episodes": args.last_episodes, "episodes": args.episodes,
+              "git_commit": git_commit(), "cpu": host_cpu(), "last_episodes": args.last_episodes, "episodes": args.episodes,
               "key": key, "wall_s": round(time.time() - t0, 1), **res}
     (run / "snapshots_eval.json").write_text(json.dumps(record, indent=1) + "\n")
     print("row: " + ", ".join(f"{g} {100 * v:.1f}%" for g, v in res["row"].items()) + f"; wrote {run / 'snapshots_eval.json'}")

@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import lfjax
     from lfjax.evaluate import EVAL_KEY
-    from lfjax.provenance import git_commit
+    from lfjax.provenance import git_commit, host_cpu
 
     key = jax.random.PRNGKey(EVAL_KEY if args.key is None else args.key)
     out_path = Path(args.out)
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
             "mean": round(float(grid.mean()), 4), "min": round(float(grid.min()), 4),
             "first_call_s": round(times[0], 2), "later_call_s_median": round(float(np.median(times[1:])), 3),
             "figure": str(fig.relative_to(ROOT) if fig.is_relative_to(ROOT) else fig),
-            "git_commit": git_commit(),
+            "git_commit": git_commit(), "cpu": host_cpu(),
         }
         print(f"{name}: mean {100 * grid.mean():.1f}%, min {100 * grid.min():.1f}%; first call {times[0]:.2f} s, "
               f"later calls {np.median(times[1:]):.3f} s (median) → {fig}")
