@@ -26,6 +26,7 @@ DEFAULT_CONFIG = "pqn"
 EVAL_GEOMETRIES = ("hard", "generalization")  # what `train` reports at the end
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
 CONTROLLERS = ("waypoint", "apf", "random")
+DYNAMICS = ("ideal", "pioneer", "sluggish")  # lfjax.env.dynamics.PRESETS (tests/test_dynamics.py keeps them equal)
 
 
 def runs_dir() -> Path:
@@ -162,6 +163,8 @@ def evaluate_parser(prog: str = "lfjax evaluate") -> argparse.ArgumentParser:
     ap.add_argument("--geometry", default="hard", help=f"{' | '.join(GEOMETRIES)} | all")
     ap.add_argument("--episodes", type=int, default=500)
     ap.add_argument("--key", type=int, default=None, help="evaluation PRNG key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--dynamics", default=None, help=f"robot dynamics for every robot: {' | '.join(DYNAMICS)} "
+                                                     "(default: none, exact (v, ω); docs/world.md §18)")
     ap.add_argument("--out", default=None, help="JSON output (default: <run>/eval_<geometry>.json, or "
                                                 "$LFJAX_RUNS/eval_<controller>_<geometry>.json)")
     return ap
@@ -206,6 +209,8 @@ def evaluate(argv: list[str] | None = None, prog: str = "lfjax evaluate") -> int
             raise ValueError(f"--geometry must be one of {list(GEOMETRIES) + ['all']}, got {args.geometry!r}")
         if args.episodes < 1:
             raise ValueError(f"--episodes must be an int in [1, inf), got {args.episodes}")
+        if args.dynamics is not None and args.dynamics not in DYNAMICS:
+            raise ValueError(f"--dynamics must be one of {list(DYNAMICS)}, got {args.dynamics!r}")
         policies = load_policies(source, args.seed)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
@@ -224,7 +229,8 @@ def evaluate(argv: list[str] | None = None, prog: str = "lfjax evaluate") -> int
     for name, policy in policies.items():
         for g in geoms:
             t = time.time()
-            m = lfjax.evaluate(policy, g, num_episodes=args.episodes, key=key)
+            m = lfjax.evaluate(policy, g, num_episodes=args.episodes, key=key, dynamics=args.dynamics)
+            m["dynamics"] = args.dynamics
             m["eval_wall_s"] = round(time.time() - t, 2)
             results.setdefault(name, {})[g] = m
             ttg = "–" if m["time_to_goal_mean"] is None else f"{m['time_to_goal_mean']:.1f}±{m['time_to_goal_std']:.1f}"

@@ -24,6 +24,7 @@ import numpy as np
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
 from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
+from lfjax.env.dynamics import DynamicsConfig, preset
 from lfjax.env.faults import FaultConfig, FaultParams, as_fault_params
 from lfjax.env.wrappers import FrameStack
 from lfjax.policy import Policy
@@ -180,19 +181,32 @@ def _compiled_batch(policy_key: Any, act: Callable, frame_stack: int, env_config
 
 
 def _setting(policy: Any, params: geo.EnvParams | str, num_episodes: int, key: jax.Array | None,
-             env_config: EnvConfig | None, faults: FaultParams | dict | None
-             ) -> tuple[geo.GeometryDistribution, EnvConfig, jax.Array]:
+             env_config: EnvConfig | None, faults: FaultParams | dict | None,
+             dynamics: DynamicsConfig | str | None = None) -> tuple[geo.GeometryDistribution, EnvConfig, jax.Array]:
     """Validated (distribution, env config, key) of an evaluation (see `evaluate`)."""
     if not (isinstance(num_episodes, int) and num_episodes >= 1):
         raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
     dist = episode_distribution(params)
     if env_config is None:
         env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
-    env_config = dataclasses.replace(env_config, faults=FaultConfig(enabled=faults is not None))
+    env_config = dataclasses.replace(env_config, faults=FaultConfig(enabled=faults is not None),
+                                     dynamics=dynamics_config(dynamics))
     if faults is not None:  # the levels ride in the traced params: one compiled rollout for a whole grid
         dist = dist.replace(base=dist.base.replace(faults=as_fault_params(faults)))
     key = jax.random.PRNGKey(EVAL_KEY) if key is None else key
     return dist, env_config, key
+
+
+def dynamics_config(dynamics: DynamicsConfig | str | None) -> DynamicsConfig:
+    """The robot dynamics an evaluation runs under: None → none (exact (v, ω)), a `PRESETS` name → that robot
+    class, a `DynamicsConfig` → itself."""
+    if dynamics is None:
+        return DynamicsConfig()
+    if isinstance(dynamics, str):
+        return preset(dynamics)
+    if not isinstance(dynamics, DynamicsConfig):
+        raise ValueError(f"dynamics must be None, a preset name or a DynamicsConfig, got {type(dynamics).__name__}")
+    return dynamics
 
 
 def _metrics(res: dict, params: geo.EnvParams | str, env_config: EnvConfig) -> dict[str, Any]:
@@ -258,13 +272,16 @@ def evaluate(
     key: jax.Array | None = None,
     env_config: EnvConfig | None = None,
     faults: FaultParams | dict | None = None,
+    dynamics: DynamicsConfig | str | None = None,
 ) -> dict[str, Any]:
     """Greedy evaluation of `policy` on a fixed geometry or a named setting → metrics dict (world.md §12).
 
     `faults` (a `FaultParams` or a mapping of its levels, e.g. `{"lidar_noise": 0.05}`) runs every episode at
     exactly those sensor/actuation fault levels (world.md §16); None evaluates the nominal world, also for a
-    policy trained with randomised faults."""
-    dist, env_config, key = _setting(policy, params, num_episodes, key, env_config, faults)
+    policy trained with randomised faults. `dynamics` (a preset name of `lfjax.env.dynamics.PRESETS` such as
+    "sluggish", or a `DynamicsConfig`) gives every robot those dynamics (world.md §18); None: exact (v, ω),
+    also for a policy trained with dynamics."""
+    dist, env_config, key = _setting(policy, params, num_episodes, key, env_config, faults, dynamics)
     res = jax.device_get(rollout_episodes(policy, dist, num_episodes, key, env_config))
     return _metrics(res, params, env_config)
 
@@ -276,17 +293,18 @@ def evaluate_many(
     key: jax.Array | None = None,
     env_config: EnvConfig | None = None,
     faults: FaultParams | dict | None = None,
+    dynamics: DynamicsConfig | str | None = None,
 ) -> list[dict[str, Any]]:
     """`evaluate` for several learned policies of one architecture (seeds, snapshots) on the same episodes, in
     one compiled program vmapped over their parameters → one metrics dict per policy."""
     if not policies or not all(isinstance(p, Policy) for p in policies):
         raise ValueError("evaluate_many needs a non-empty list of Policy objects")
     ref = policies[0]
-    nominal = lambda p: dataclasses.replace(p.env_config, faults=FaultConfig())  # noqa: E731
+    nominal = lambda p: dataclasses.replace(p.env_config, faults=FaultConfig(), dynamics=DynamicsConfig())  # noqa: E731
     if any(p.network != ref.network or p.frame_stack != ref.frame_stack or nominal(p) != nominal(ref)
            for p in policies):
         raise ValueError("evaluate_many needs policies of one architecture (network, frame_stack, env config)")
-    dist, env_config, key = _setting(ref, params, num_episodes, key, env_config, faults)
+    dist, env_config, key = _setting(ref, params, num_episodes, key, env_config, faults, dynamics)
     policy_key, act, _ = _policy_program(ref)
     run = _compiled_batch(policy_key, _Uncompared(act), ref.frame_stack, env_config, num_episodes)
     stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *[p.params for p in policies])

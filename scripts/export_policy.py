@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "runtime"))
 
 from lfjax_runtime.network import LAYER_NORM_EPSILON, expected_shapes, weight_names  # noqa: E402
-from lfjax_runtime.observation import FRAME_LAYOUT  # noqa: E402
+from lfjax_runtime.observation import FRAME_LAYOUT, VELOCITY_LAYOUT  # noqa: E402
 from lfjax_runtime.policy import FORMAT, POLICY_JSON, WEIGHTS_FILE  # noqa: E402
 
 ONNX_OPSET = 17  # the first opset with LayerNormalization
@@ -170,7 +170,9 @@ def export(run: Path, out: Path, onnx_path: Path | None = None, command: str | N
             "beam_angles": np.asarray(beam_offsets(env.num_beams, env.fov)).tolist(),
             "obs_pos_scale": env.obs_pos_scale, "obs_dlf_scale": env.obs_dlf_scale,
             "v_prev_scale": V_PREV_SCALE, "omega_prev_scale": OMEGA_PREV_SCALE, "target_mode": env.target_mode,
-            "frame_layout": [*FRAME_LAYOUT, *(f"lidar_{k}" for k in range(env.num_beams))],
+            "velocity": env.velocity_obs,
+            "frame_layout": [*FRAME_LAYOUT, *(VELOCITY_LAYOUT if env.velocity_obs else ()),
+                             *(f"lidar_{k}" for k in range(env.num_beams))],
         },
         "env": to_dict(env),
         "weights_file": WEIGHTS_FILE,

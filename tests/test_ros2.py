@@ -100,10 +100,16 @@ class TwistStamped:
 
 
 @dataclasses.dataclass
+class TwistWithCovariance:
+    twist: Twist = dataclasses.field(default_factory=Twist)
+
+
+@dataclasses.dataclass
 class Odometry:
     header: Header = dataclasses.field(default_factory=Header)
     child_frame_id: str = ""
     pose: PoseWithCovariance = dataclasses.field(default_factory=PoseWithCovariance)
+    twist: TwistWithCovariance = dataclasses.field(default_factory=TwistWithCovariance)
 
 
 @dataclasses.dataclass
@@ -350,9 +356,10 @@ def wall_ahead(distance: float) -> list[float]:
     return [distance / math.cos(x) if abs(x) < math.radians(60) else math.inf for x in a]
 
 
-def odom_msg(t: float, pose: tuple, frame: str = "odom") -> Odometry:
+def odom_msg(t: float, pose: tuple, frame: str = "odom", twist: tuple = (0.0, 0.0)) -> Odometry:
     p = Pose(Vector3(pose[0], pose[1], 0.0), _quat(pose[2]))
-    return Odometry(Header(_stamp(t), frame), "base_link", PoseWithCovariance(p))
+    tw = TwistWithCovariance(Twist(Vector3(twist[0], 0.0, 0.0), Vector3(0.0, 0.0, twist[1])))
+    return Odometry(Header(_stamp(t), frame), "base_link", PoseWithCovariance(p), tw)
 
 
 def pose_msg(t: float, pose: tuple, frame: str) -> PoseStamped:
@@ -434,6 +441,39 @@ def test_twist_stamped_by_default_and_twist_unstamped(ros, exported):
     assert plain.publishers["cmd_vel"].msg_type is Twist
     tick(plain)
     assert isinstance(plain.publishers["cmd_vel"].messages[-1], Twist)
+
+
+def test_velocity_policy_reads_the_odometry_twist(ros, tmp_path):
+    """A policy trained with velocity_obs gets odometry's (v, ω) in its frame; a stale twist stops it."""
+    import jax
+    import jax.numpy as jnp
+
+    from lfjax.agent.networks import QNetwork
+    from lfjax.env.env import EnvConfig
+    from lfjax.policy import save_policy
+    from lfjax_runtime.observation import HEAD_DIM
+
+    cfg = EnvConfig(velocity_obs=True)
+    net = QNetwork(hidden=16, num_layers=1, head_hidden=8)
+    params = net.init(jax.random.PRNGKey(0), jnp.zeros((1, cfg.obs_dim)))
+    src = save_policy(tmp_path / "seed0" / "policy.msgpack", params, net, 1, cfg)
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "export_policy.py"), "--run", str(src), "--out",
+                        str(tmp_path / "out")], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    node = leader(ros, tmp_path / "out", **{"shield__enabled": False})
+    enable(node)
+    now = Node.clock.t
+    node.subscriptions["scan"].callback(scan_msg(now))
+    node.subscriptions["odom"].callback(odom_msg(now, START, twist=(0.25, -0.5)))
+    node.subscriptions["follower_pose"].callback(pose_msg(now, BEHIND, "base_link"))
+    tick(node, 0.05)
+    assert node.last_decision.acted
+    np.testing.assert_allclose(node.core.policy.last_frame[HEAD_DIM:HEAD_DIM + 2], [0.25 / 0.5, -0.5 / 1.0], atol=1e-6)
+    Node.clock.t += 1.0  # the twist goes stale with the rest of odometry
+    node.subscriptions["scan"].callback(scan_msg(Node.clock.t))
+    node.subscriptions["follower_pose"].callback(pose_msg(Node.clock.t, BEHIND, "base_link"))
+    node.core.inputs.samples["odom"] = dataclasses.replace(node.core.inputs.samples["odom"], stamp=Node.clock.t)
+    assert tick(node, 0.05) == (0.0, 0.0) and "odom_twist" in node.last_decision.status
 
 
 def test_no_motion_until_enabled_and_zero_when_disabled(ros, exported):

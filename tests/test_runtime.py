@@ -23,6 +23,7 @@ import pytest
 
 import lfjax
 from lfjax.agent.networks import QNetwork
+from lfjax.env import dynamics
 from lfjax.env import geometry as geo
 from lfjax.env.actions import uniform_actions
 from lfjax.env.env import SUCCESS, EnvConfig, LeaderFollowerEnv
@@ -209,7 +210,9 @@ def _episode(policy: Policy, params: geo.EnvParams, runtime: LeaderPolicy | None
             margins.append(float(top2[1] - top2[0]))  # how near the greedy choice was to a tie
         else:
             leader, follower = np.asarray(state.inner.leader, np.float64), np.asarray(state.inner.follower[0], np.float64)
-            runtime.act(_synthetic_scan(leader, segments), leader, relative_pose(leader, follower)[:2], mission)
+            velocity = np.asarray(state.inner.velocity[0]) if policy.env_config.velocity_obs else None  # odometry
+            runtime.act(_synthetic_scan(leader, segments), leader, relative_pose(leader, follower)[:2], mission,
+                        velocity=velocity)
             a = runtime.last_action
             obs_gap = max(obs_gap, float(np.max(np.abs(runtime.frames.reshape(-1) - np.asarray(state.obs)))))
         actions.append(a)
@@ -349,6 +352,25 @@ except ImportError:
     assert r.returncode == 0 and r.stdout.strip() == "ok: no jax", r.stdout + r.stderr[-2000:]
 
 
+def test_runtime_observes_the_measured_velocity_like_lfjax(tmp_path):
+    """A policy trained with velocity_obs under robot dynamics: the runtime's frames, given odometry's (v, ω),
+    are lfjax's, step by step (a random network: only the observation is compared); without it, a clear error."""
+    cfg = EnvConfig(velocity_obs=True, dynamics=dynamics.preset("pioneer"))
+    net = QNetwork(hidden=32, num_layers=1, head_hidden=16)
+    params = net.init(jax.random.PRNGKey(0), jnp.zeros((1, 2 * cfg.obs_dim)))
+    src = save_policy(tmp_path / "seed0" / "policy.msgpack", params, net, 2, cfg)
+    assert export_policy.main(["--run", str(src), "--out", str(tmp_path / "out")]) == 0
+    runtime = LeaderPolicy.load(tmp_path / "out")
+    assert runtime.obs_config.velocity and runtime.obs_config.frame_dim == cfg.obs_dim == 38
+    policy = lfjax.load_policy(src)
+    got = _episode(policy, _params_of("generalization", jax.random.PRNGKey(5)), runtime)
+    assert len(got["actions"]) > 5 and got["obs_gap"] < 5e-5
+    runtime.reset()
+    with pytest.raises(ValueError, match="observes the leader's velocity"):
+        runtime.act(LaserScan([3.0] * 360, -math.pi, 2 * math.pi / 360, 3.0), (1.0, 1.0, 0.0), (-0.9, 0.0),
+                    Mission.from_centres((4.0, 4.0), (8.0, 6.5)), follower_clearance=1.0)
+
+
 def test_runtime_mirrors_the_observation_layout():
     """runtime/ is JAX-free, so it mirrors lfjax's `ObsLayout` as constants: they must agree."""
     from lfjax_runtime import observation as rt_obs
@@ -360,3 +382,5 @@ def test_runtime_mirrors_the_observation_layout():
     assert rt_obs.FRAME_LAYOUT == layout.head_names
     cfg = rt_obs.ObservationConfig()
     assert cfg.frame_dim == EnvConfig().obs_dim == layout.dim
+    assert rt_obs.FRAME_LAYOUT + rt_obs.VELOCITY_LAYOUT == ObsLayout(velocity=True).head_names
+    assert rt_obs.ObservationConfig(velocity=True).frame_dim == EnvConfig(velocity_obs=True).obs_dim

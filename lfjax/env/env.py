@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from lfjax.env import dynamics as dyn
 from lfjax.env import faults as flt
 from lfjax.env import follower as fol
 from lfjax.env import geometry as geo
@@ -44,6 +45,7 @@ FOLLOWER_OBS = ("first", "first_and_last")
 HEAD_NAMES = ("e_x", "e_y", "d_target", "d_lf", "sin_theta", "cos_theta", "sin_psi", "cos_psi", "gap_passed",
               "door_passed", "v_prev", "omega_prev", "sin_beta", "cos_beta", "follower_clearance")
 LAST_FOLLOWER_NAMES = ("d_last", "sin_beta_last", "cos_beta_last", "last_follower_clearance")
+VELOCITY_NAMES = ("v_meas", "omega_meas")  # velocity_obs: the leader's executed (v, ω) over the last step
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,14 +55,17 @@ class ObsLayout:
     Named slices into a frame: `target_error` (e_x, e_y), `target_distance`, `follower_distance`,
     `heading` (sin, cos θ_L), `target_bearing` (sin, cos ψ), `milestones` (gap_passed, door_passed),
     `prev_action` (v, ω), `follower_bearing` (sin, cos β), `follower_clearance`, `last_follower` (empty
-    unless follower_obs = "first_and_last": d_last, sin, cos β_last, clearance), `lidar`."""
+    unless follower_obs = "first_and_last": d_last, sin, cos β_last, clearance), `velocity` (empty unless
+    velocity: v_meas, ω_meas), `lidar`."""
 
     num_beams: int = 21
     follower_obs: str = "first"
+    velocity: bool = False
 
     @property
     def head_names(self) -> tuple[str, ...]:
-        return HEAD_NAMES + (LAST_FOLLOWER_NAMES if self.follower_obs == "first_and_last" else ())
+        last = LAST_FOLLOWER_NAMES if self.follower_obs == "first_and_last" else ()
+        return HEAD_NAMES + last + (VELOCITY_NAMES if self.velocity else ())
 
     @property
     def head_dim(self) -> int:
@@ -83,7 +88,8 @@ class ObsLayout:
     prev_action = property(lambda self: slice(10, 12))
     follower_bearing = property(lambda self: slice(12, 14))
     follower_clearance = property(lambda self: slice(14, 15))
-    last_follower = property(lambda self: slice(OBS_DIM, self.head_dim))
+    last_follower = property(lambda self: slice(OBS_DIM, self.head_dim - 2 * self.velocity))
+    measured_velocity = property(lambda self: slice(self.head_dim - 2 * self.velocity, self.head_dim))
     lidar = property(lambda self: slice(self.head_dim, self.dim))
 
     def bounds(self, cfg: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -96,6 +102,8 @@ class ObsLayout:
         hi = [pos, pos, pos, dlf, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
         if self.follower_obs == "first_and_last":
             lo, hi = lo + [0.0, -1, -1, 0], hi + [dlf, 1, 1, 1]
+        if self.velocity:  # fault noise may push the executed (v, ω) past the commanded range
+            lo, hi = lo + [-2.0, -3.0], hi + [2.0, 3.0]
         return (np.array(lo + [0.0] * self.num_beams, np.float32), np.array(hi + [1.0] * self.num_beams, np.float32))
 
 
@@ -129,14 +137,16 @@ class EnvConfig:
     follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
+    velocity_obs: bool = False  # + 2 per frame: the leader's executed (v, ω) as odometry measures it (§18)
     faults: flt.FaultConfig = dataclasses.field(default_factory=flt.FaultConfig)  # world.md §16; off by default
+    dynamics: dyn.DynamicsConfig = dataclasses.field(default_factory=dyn.DynamicsConfig)  # world.md §18; off
 
     def __post_init__(self) -> None:
         self.validate()
 
     @property
     def obs_layout(self) -> ObsLayout:
-        return ObsLayout(self.num_beams, self.follower_obs)
+        return ObsLayout(self.num_beams, self.follower_obs, self.velocity_obs)
 
     @property
     def obs_dim(self) -> int:
@@ -183,11 +193,15 @@ class EnvConfig:
         need("follower_topology", self.follower_topology in TOPOLOGIES, f"one of {sorted(TOPOLOGIES)}")
         need("success_mode", self.success_mode in SUCCESS_MODES, f"one of {sorted(SUCCESS_MODES)}")
         need("follower_obs", self.follower_obs in FOLLOWER_OBS, f"one of {sorted(FOLLOWER_OBS)}")
+        need("velocity_obs", isinstance(self.velocity_obs, bool), "a bool")
         if not isinstance(self.reward, RewardConfig):
             raise ValueError(f"EnvConfig.reward must be a RewardConfig, got {type(self.reward).__name__}")
         self.reward.validate()
         if not isinstance(self.faults, flt.FaultConfig):
             raise ValueError(f"EnvConfig.faults must be a FaultConfig, got {type(self.faults).__name__}")
+        if not isinstance(self.dynamics, dyn.DynamicsConfig):
+            raise ValueError(f"EnvConfig.dynamics must be a DynamicsConfig, got {type(self.dynamics).__name__}")
+        self.dynamics.check_lag(self.dt)
 
 
 @struct.dataclass
@@ -218,6 +232,10 @@ class EnvState:
     received_step: jax.Array  # [N] int32 the step it was sent
     trail: jax.Array | None  # [N, K, 2] breadcrumbs of the received leader path, newest first (leader topology)
     leader_arrived: jax.Array  # [] bool, the leader has reached the goal (platoon mode: autopilot)
+    # Robot dynamics (world.md §18); None unless EnvConfig.dynamics is enabled. R = N + 1 robots, leader first.
+    velocity: jax.Array | None = None  # [R, 2] each robot's executed (v, ω)
+    command_history: jax.Array | None = None  # [R, MAX_LAG_STEPS + 1, 2] each robot's commands, newest first
+    robot_dynamics: dyn.RobotDynamics | None = None  # this episode's [R] limits, lags and time constants
 
 
 def start_chain(cfg: EnvConfig, leader: jax.Array) -> jax.Array:
@@ -306,9 +324,11 @@ def _observe(
     gap_passed: jax.Array,
     door_passed: jax.Array,
     follower_clear: jax.Array,
+    velocity: jax.Array | None = None,
 ) -> jax.Array:
     """The single-frame observation → [obs_layout.dim] (world.md §7, §17; every distance over a fixed
-    scale). followers [N, 3], follower_clear [N]: follower 1 always, follower N with "first_and_last"."""
+    scale). followers [N, 3], follower_clear [N]: follower 1 always, follower N with "first_and_last";
+    velocity [2] the leader's executed (v, ω), read with velocity_obs."""
     c, s = jnp.cos(leader[2]), jnp.sin(leader[2])
     e_x, e_y, dist = _in_leader_frame(c, s, target - leader[:2])  # target bearing ψ = atan2(e_y, e_x)
     f_x, f_y, dist_f = _in_leader_frame(c, s, followers[0, :2] - leader[:2])  # follower bearing β
@@ -330,6 +350,8 @@ def _observe(
         l_x, l_y, dist_l = _in_leader_frame(c, s, followers[-1, :2] - leader[:2])
         head += [dist_l / cfg.obs_dlf_scale, *_sin_cos(l_y, l_x, dist_l),
                  jnp.minimum(follower_clear[-1] / cfg.max_range, 1.0)]
+    if cfg.velocity_obs:
+        head += [velocity[0] / LEADER_V_MAX, velocity[1] / LEADER_OMEGA_MAX]
     return jnp.concatenate([jnp.stack(head), ranges / cfg.max_range]).astype(jnp.float32)
 
 
@@ -429,7 +451,11 @@ class LeaderFollowerEnv:
             if cfg.faults.randomise:
                 faults = flt.sample_levels(k_levels, faults)
             obs_ranges = self._observed_scan(k_scan, leader, segments, faults)
-        obs = _observe(cfg, leader, follower, target, obs_ranges, prev_action, false, false, f_clear)
+        obs = _observe(cfg, leader, follower, target, obs_ranges, prev_action, false, false, f_clear, prev_action)
+        velocity = history = robot_dynamics = None
+        if cfg.dynamics.enabled:  # fold_in(key, 3): its own stream beside the sampler's and the faults'
+            robot_dynamics = dyn.sample(jax.random.fold_in(key, 3), cfg.dynamics, n + 1)
+            velocity, history = jnp.zeros((n + 1, 2), jnp.float32), dyn.init_history(n + 1)
         info = {k: jnp.zeros((), jnp.float32) for k in REWARD_TERMS}
         info.update(
             outcome=jnp.zeros((), jnp.int32),
@@ -448,6 +474,7 @@ class LeaderFollowerEnv:
             drift=jnp.zeros((3,), jnp.float32), obs=obs, reward=jnp.zeros((), jnp.float32),
             terminated=false, truncated=false, info=info, delay_arrival=arrival, received=sent,
             received_step=received_step, trail=trail, leader_arrived=false,
+            velocity=velocity, command_history=history, robot_dynamics=robot_dynamics,
         )
 
     def step(self, key: jax.Array, state: EnvState, action: jax.Array, params: geo.EnvParams) -> EnvState:
@@ -484,8 +511,16 @@ class LeaderFollowerEnv:
         pd = lambda e, e_prev: fol.pd_command(e, e_prev, cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp, cfg.k_wd,  # noqa: E731
                                               cfg.follower_v_max, cfg.follower_omega_max)
         v_f, omega_f = jax.vmap(pd)(errors, state.follower_errors)  # [N], [N]
-        leader = unicycle_step(state.leader, v_exec, omega_exec, cfg.dt)
-        follower = jax.vmap(unicycle_step, in_axes=(0, 0, 0, None))(state.follower, v_f, omega_f, cfg.dt)
+        velocity, history = state.velocity, state.command_history
+        if cfg.dynamics.enabled:  # the commands pass through each robot's lag, time constant and limits
+            commands_all = jnp.concatenate([jnp.stack([v_exec, omega_exec])[None], jnp.stack([v_f, omega_f], -1)])
+            poses, velocity, history = dyn.advance(
+                jnp.concatenate([state.leader[None], state.follower]), velocity, history, commands_all,
+                state.robot_dynamics, cfg.dt, cfg.dynamics.substeps)
+            leader, follower = poses[0], poses[1:]
+        else:
+            leader = unicycle_step(state.leader, v_exec, omega_exec, cfg.dt)
+            follower = jax.vmap(unicycle_step, in_axes=(0, 0, 0, None))(state.follower, v_f, omega_f, cfg.dt)
 
         segments = geo.wall_segments(params)
         ranges = self._scan(leader, segments)  # [num_beams]
@@ -560,7 +595,9 @@ class LeaderFollowerEnv:
         obs_pose, obs_ranges = leader, ranges  # what the policy sees: the truth unless faults are enabled
         if cfg.faults.enabled:
             obs_pose, obs_ranges = leader + drift, self._observed_scan(k_scan, leader, segments, state.faults)
-        obs = _observe(cfg, obs_pose, follower, target, obs_ranges, prev_action, gap_passed, door_passed, f_clear)
+        measured = velocity[0] if cfg.dynamics.enabled else jnp.stack([v_exec, omega_exec])  # odometry's (v, ω)
+        obs = _observe(cfg, obs_pose, follower, target, obs_ranges, prev_action, gap_passed, door_passed, f_clear,
+                       measured)
         info = {k: terms[k].astype(jnp.float32) for k in REWARD_TERMS}
         gap_to_target = targets - follower[:, :2]  # [N, 2]
         info.update(outcome=outcome, lidar_min=lidar_min, follower_clearance=f_clear[0], goal_distance=goal_distance,
@@ -575,4 +612,5 @@ class LeaderFollowerEnv:
             truncated=truncated, info=info, delay_arrival=arrival, received=received,
             received_step=received_step, trail=trail,
             leader_arrived=state.leader_arrived | (at_goal & (cfg.success_mode == "platoon")),
+            velocity=velocity, command_history=history, robot_dynamics=state.robot_dynamics,
         )

@@ -28,6 +28,7 @@ import numpy as np
 HEAD_DIM = 15  # entries before the LiDAR readings
 FRAME_LAYOUT = ("e_x", "e_y", "d_target", "d_lf", "sin_theta", "cos_theta", "sin_psi", "cos_psi", "gap_passed",
                 "door_passed", "v_prev", "omega_prev", "sin_beta", "cos_beta", "follower_clearance")
+VELOCITY_LAYOUT = ("v_meas", "omega_meas")  # after the head when `velocity`: odometry's (v, ω) / the prev scales
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,10 +43,11 @@ class ObservationConfig:
     v_prev_scale: float = 0.5
     omega_prev_scale: float = 1.0
     target_mode: str = "milestones"
+    velocity: bool = False  # the frame carries the leader's measured (v, ω) (lfjax's EnvConfig.velocity_obs)
 
     @property
     def frame_dim(self) -> int:
-        return HEAD_DIM + self.num_beams
+        return HEAD_DIM + len(VELOCITY_LAYOUT) * self.velocity + self.num_beams
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> ObservationConfig:
@@ -253,12 +255,14 @@ def observe_frame(
     beams: np.ndarray,
     prev_command: tuple[float, float],
     follower_clearance: float,
+    velocity: Sequence[float] | None = None,
 ) -> np.ndarray:
-    """One observation frame → [15 + num_beams] float32, as lfjax's `env._observe` builds it.
+    """One observation frame → [frame_dim] float32, as lfjax's `env._observe` builds it.
 
     leader_pose (x, y, θ) world; follower_rel (x ahead, y left) in the leader frame; target [2] world;
     flags (gap_passed, door_passed); beams [num_beams] resampled ranges in metres; prev_command (v, ω) of the
-    last command sent (0, 0 at the start); follower_clearance in metres."""
+    last command sent (0, 0 at the start); follower_clearance in metres; velocity the leader's measured (v, ω)
+    (m/s, rad/s), read when `cfg.velocity`."""
     c, s = math.cos(leader_pose[2]), math.sin(leader_pose[2])
     rx, ry = float(target[0]) - leader_pose[0], float(target[1]) - leader_pose[1]
     e_x, e_y = c * rx + s * ry, -s * rx + c * ry
@@ -275,6 +279,10 @@ def observe_frame(
         _ratio(f_y, dist_f, 0.0), _ratio(f_x, dist_f, 1.0),
         min(follower_clearance / cfg.max_range, 1.0),
     ]
+    if cfg.velocity:
+        if velocity is None:
+            raise ValueError("this policy observes the leader's velocity: pass velocity=(v, ω) from odometry")
+        head += [float(velocity[0]) / cfg.v_prev_scale, float(velocity[1]) / cfg.omega_prev_scale]
     return np.concatenate([np.array(head), np.asarray(beams, np.float64) / cfg.max_range]).astype(np.float32)
 
 

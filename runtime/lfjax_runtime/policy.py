@@ -124,7 +124,7 @@ class LeaderPolicy:
         self.last_q: np.ndarray | None = None
 
     def observe(self, scan: Any, leader_pose: Any, follower_rel: Any, mission: Mission,
-                follower_clearance: float | None = None) -> np.ndarray:
+                follower_clearance: float | None = None, velocity: Any = None) -> np.ndarray:
         """Advance the milestone latches and the frame stack with this step's data → the stacked observation
         [frame_stack · frame_dim] float32 (what `act` feeds the network). Arguments as for `act`."""
         cfg = self.obs_config
@@ -143,13 +143,18 @@ class LeaderPolicy:
             if mission.walls is None:
                 raise ValueError("the mission has no walls: pass follower_clearance (metres) to act()")
             follower_clearance = clearance(follower_world_position(pose, rel), mission.walls)
-        frame = observe_frame(cfg, pose, rel, target, flags, beams, self.prev_command, float(follower_clearance))
+        if velocity is not None:
+            velocity = np.asarray(velocity, np.float64).reshape(-1)[:2]
+            if velocity.shape != (2,) or not np.all(np.isfinite(velocity)):
+                raise ValueError("velocity must be finite (v, ω)")
+        frame = observe_frame(cfg, pose, rel, target, flags, beams, self.prev_command, float(follower_clearance),
+                              velocity)
         self.frames = push_frame(self.frames, frame, self.frame_stack)
         self.last_frame = frame
         return self.frames.reshape(-1)
 
     def act(self, scan: Any, leader_pose: Any, follower_rel: Any, mission: Mission,
-            follower_clearance: float | None = None) -> tuple[float, float]:
+            follower_clearance: float | None = None, velocity: Any = None) -> tuple[float, float]:
         """One control step → the command (v m/s, ω rad/s) to hold for the next dt (0.1 s).
 
         scan: a `LaserScan` or any object with `ranges`, `angle_min`, `angle_increment`, `range_max` (a ROS
@@ -157,8 +162,9 @@ class LeaderPolicy:
         field of view covering ±60°; leader_pose: (x, y, θ) in the mission's world frame (odometry);
         follower_rel: the follower's (x ahead, y left[, θ]) in the leader frame, as received; mission: a
         `Mission`; follower_clearance: the follower's distance to the nearest wall in metres, computed from
-        `mission.walls` when not given."""
-        obs = self.observe(scan, leader_pose, follower_rel, mission, follower_clearance)
+        `mission.walls` when not given; velocity: the leader's measured (v m/s, ω rad/s) from odometry, needed
+        by a policy whose `obs_config.velocity` is set (trained with velocity_obs) and ignored otherwise."""
+        obs = self.observe(scan, leader_pose, follower_rel, mission, follower_clearance, velocity)
         q = self.q_values(obs[None])[0]  # [A]
         a = int(np.argmax(q))
         self.last_q, self.last_action = q, a

@@ -99,6 +99,9 @@ class LeaderCore:
         return self.inputs.offer("scan", scan, msg.header, now, str(self.params["scan_frame"]))
 
     def on_odom(self, msg: Any, now: float) -> str | None:
+        # The twist (nav_msgs: in the child frame, base_link) is what a velocity-observing policy reads.
+        twist = (float(msg.twist.twist.linear.x), float(msg.twist.twist.angular.z))
+        self.inputs.offer("odom_twist", twist, msg.header, now, self.odom_frame)
         return self.inputs.offer("odom", pose_of(msg.pose.pose), msg.header, now, self.odom_frame)
 
     def on_follower(self, msg: Any, now: float) -> str | None:
@@ -123,8 +126,10 @@ class LeaderCore:
     def tick(self, now: float, tf_pose: Sample | None = None, lookup: Lookup | None = None) -> Decision:
         own, source = pose_source(self.inputs, now, tf_pose)
         self.pose, self.pose_from = own, source if own is not None else ""
+        needs_twist = self.policy.obs_config.velocity  # trained with velocity_obs: odometry's (v, ω) too
         problem = (self.inputs.problem("scan", now) or (None if own is not None else source)
-                   or self.inputs.problem("follower_pose", now))
+                   or self.inputs.problem("follower_pose", now)
+                   or (self.inputs.problem("odom_twist", now) if needs_twist else None))
         gate = self.gate
         if not gate.enabled:
             return gate.stop("disabled" + (f" ({problem})" if problem else " (inputs ready)"))
@@ -143,7 +148,8 @@ class LeaderCore:
         scan_sample = self.inputs.get("scan")
         gate.resume()
         try:
-            v, omega = self.policy.act(scan_sample.value, leader, follower[:2], self.mission)
+            velocity = self.inputs.get("odom_twist").value if needs_twist else None
+            v, omega = self.policy.act(scan_sample.value, leader, follower[:2], self.mission, velocity=velocity)
         except ValueError as err:  # e.g. a scan that does not cover ±60°
             return gate.stop(f"stopped: {err}", warn=True)
         oldest = min(scan_sample.stamp, own.stamp, self.inputs.get("follower_pose").stamp)
