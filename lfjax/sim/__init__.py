@@ -1,0 +1,39 @@
+"""The MuJoCo proving ground: an exported leader policy driven through `lfjax_runtime` at 10 Hz in a MuJoCo
+physics world built from one mission geometry, as a robot would drive it (docs/deploying.md, "The MuJoCo
+proving ground").
+
+    from lfjax.sim import EpisodeConfig, LeaderPolicy, run_episode
+    result = run_episode(LeaderPolicy.load(folder), params, EpisodeConfig(dynamics="pioneer"))
+
+Needs `mujoco` (the `sim` extra) and `lfjax_runtime` (`pip install ./runtime`; in a clone, `runtime/` is put on
+the path when the package is not installed).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from lfjax.resources import repository_root
+
+
+def _runtime_importable() -> None:
+    """Make `lfjax_runtime` importable: installed, or the clone's `runtime/` folder."""
+    try:
+        import lfjax_runtime  # noqa: F401
+    except ImportError:
+        root = repository_root()
+        if root is None or not (root / "runtime" / "lfjax_runtime").is_dir():
+            raise ImportError("lfjax.sim needs lfjax_runtime: pip install ./runtime") from None
+        sys.path.insert(0, str(root / "runtime"))
+
+
+_runtime_importable()
+
+from lfjax_runtime import LeaderPolicy  # noqa: E402
+
+from lfjax.sim.episode import EpisodeConfig, EpisodeResult, mission_of, run_episode  # noqa: E402
+from lfjax.sim.model import RobotClass, build_mjcf  # noqa: E402
+from lfjax.sim.mujoco_world import CONTACT_KINDS, MujocoWorld  # noqa: E402
+
+__all__ = ["CONTACT_KINDS", "EpisodeConfig", "EpisodeResult", "LeaderPolicy", "MujocoWorld", "RobotClass", "build_mjcf",
+           "mission_of", "run_episode"]

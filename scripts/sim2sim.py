@@ -1,0 +1,176 @@
+#!/usr/bin/env python
+"""Drive an exported leader policy through `lfjax_runtime` in the MuJoCo proving ground (`lfjax.sim`) and
+report what happens, physically and under lfjax's training rules. Writes a JSON record.
+
+    python scripts/sim2sim.py --policy results/exported/pqn_seed0 --dynamics pioneer --geometry generalization \\
+        --episodes 50 --out results/sim2sim/pqn_seed0_pioneer.json [--seed 0] [--lidar-noise 0.01] [--shield] \\
+        [--video episode.gif]
+    python scripts/sim2sim.py --reproduce --policy results/exported/pqn_seed0 --episodes 20 \\
+        --out results/sim2sim/reproduction.json
+
+Transfer runs: every robot (the leader and the followers) is of the `--dynamics` class
+(`lfjax.env.dynamics.PRESETS`); the leader's LiDAR is a 360-ray full circle with Gaussian noise σ =
+`--lidar-noise`, seeing walls and the other robots; each follower receives its predecessor's pose 4 control
+steps late (`--followers`, default 1). Geometries come from the project's evaluation samplers under
+`lfjax.sim.draws.SIM2SIM_KEY` (used for nothing else) and `--seed`.
+
+`--reproduce`: the reproduction check, on `--episodes` Hard and as many fresh geometries: the `ideal` class,
+no noise, exactly the JAX world's 21 beams (walls only), against the JAX world's greedy episodes of the run
+the folder was exported from, in the nominal JAX world (exact (v, ω)) and in the JAX world with the same `ideal`
+dynamics at the same 2 ms step (50 substeps); and a near-kinematic diagnostic class (10⁴ m/s², 10⁴ rad/s²)
+against the nominal JAX world, which separates what the `ideal` class's finite accelerations change from what
+the rest of the plumbing changes.
+
+`--jax` also runs every episode in the JAX world (`lfjax.env`) on the same geometry, under the same robot class
+(`lfjax.env.dynamics.preset`, its default substeps) and LiDAR noise (the fault model's), from the run the folder
+was exported from: each row gets `jax_outcome`, the totals the JAX world's success and how often it agrees with
+the MuJoCo episode's outcome under the training rules.
+
+`--video FILE.gif` draws the first episode top-down: MuJoCo's renderer (MUJOCO_GL=egl, set here unless given),
+or matplotlib where no OpenGL context can be made (the record says which).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--policy", type=Path, required=True, help="an exported policy folder")
+    ap.add_argument("--dynamics", choices=("ideal", "pioneer", "sluggish"), default="ideal")
+    ap.add_argument("--geometry", choices=("hard", "generalization"), default="generalization")
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0, help="which set of geometry draws")
+    ap.add_argument("--followers", type=int, default=1, help="followers in a predecessor chain (world.md §17)")
+    ap.add_argument("--lidar-noise", type=float, default=0.01, help="σ of the range noise, m")
+    ap.add_argument("--shield", action="store_true", help="pass the leader's commands through SafetyShield")
+    ap.add_argument("--jax", action="store_true",
+                    help="also run each episode in the JAX world under the same robot class and LiDAR noise")
+    ap.add_argument("--video", type=Path, default=None, help="a GIF of the first episode")
+    ap.add_argument("--reproduce", action="store_true", help="the reproduction check against the JAX world")
+    ap.add_argument("--out", type=Path, default=None, help="JSON file to write")
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        ap.error("--episodes must be ≥ 1")
+    if not 1 <= args.followers <= 8:
+        ap.error("--followers must be in [1, 8]")
+    return args
+
+
+def _shown(path: Path) -> str:
+    """A path as the record shows it: relative to the repository when inside it."""
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
+def transfer(args: argparse.Namespace) -> dict[str, Any]:
+    """The transfer run → its record (without the provenance stamp)."""
+    import numpy as np
+
+    from lfjax.sim import EpisodeConfig, LeaderPolicy, run_episode
+    from lfjax.sim import report as rep
+    from lfjax.sim.draws import SIM2SIM_KEY, draw_geometries
+    from lfjax.sim.model import RobotClass
+
+    policy = LeaderPolicy.load(args.policy)
+    jax_world = _jax_world(args) if args.jax else None
+    cfg = EpisodeConfig(dynamics=args.dynamics, lidar="full", lidar_noise=args.lidar_noise, shield=args.shield,
+                        num_followers=args.followers)
+    rng = np.random.default_rng(args.seed)
+    rows, backend = [], None
+    for i, params in enumerate(draw_geometries(args.geometry, args.episodes, args.seed)):
+        recorder = _recorder() if (args.video is not None and i == 0) else None
+        t = time.perf_counter()
+        result = run_episode(policy, params, cfg, rng, hook=recorder)
+        rows.append(rep.episode_row(i, params, result, time.perf_counter() - t))
+        if jax_world is not None:  # the same geometry in the JAX world: its outcome is under the training rules
+            rows[-1]["jax_outcome"] = jax_world.run(params, seed=1_000 * args.seed + i)["outcome"]
+        if recorder is not None:
+            backend = recorder.save(args.video)
+    summary = rep.summarise(rows)
+    label = f"{args.policy.name} {args.dynamics} {args.geometry}" + (" shield" if args.shield else "")
+    print(rep.table(label, summary))
+    return {"policy": _shown(args.policy), **rep.world_record(RobotClass.preset(args.dynamics), args.dynamics),
+            "geometry": args.geometry, "geometry_key": SIM2SIM_KEY, "seed": args.seed, "episodes": args.episodes,
+            "lidar": {"layout": "full", "rays": 360, "noise_m": args.lidar_noise, "sees_robots": True},
+            "followers": args.followers, "follower_delay_steps": cfg.delay, "shield": args.shield,
+            "jax_world": None if jax_world is None else {"dynamics": args.dynamics, "lidar_noise_m": args.lidar_noise},
+            "video": None if args.video is None else {"file": _shown(args.video), "drawn_by": backend},
+            "summary": summary, "rows": rows}
+
+
+def _jax_world(args: argparse.Namespace) -> Any:
+    """The JAX world of the folder's source run, under the same robot class (default substeps) and noise."""
+    from lfjax.env.dynamics import preset
+    from lfjax.sim.reproduce import JaxEpisodes, source_policy
+
+    return JaxEpisodes(source_policy(args.policy), preset(args.dynamics), args.lidar_noise)
+
+
+def _recorder() -> Any:
+    from lfjax.sim.video import Recorder
+
+    return Recorder()
+
+
+def reproduction(args: argparse.Namespace) -> dict[str, Any]:
+    """The reproduction check → its record (without the provenance stamp)."""
+    from lfjax.env.dynamics import preset
+    from lfjax.sim.draws import SIM2SIM_KEY, draw_geometries
+    from lfjax.sim.model import RobotClass
+    from lfjax.sim.reproduce import REPRODUCTION, reproduce, summarise
+
+    kinematic = dataclasses.replace(REPRODUCTION, dynamics=RobotClass(1e4, 1e4, 0.0, 0.0))
+    # name → (the MuJoCo episode's config, the JAX world's dynamics: None = exact (v, ω)); 50 substeps = 2 ms
+    comparisons = {"ideal": (REPRODUCTION, None),
+                   "ideal_vs_jax_ideal": (REPRODUCTION, preset("ideal", substeps=50)),
+                   "kinematic_diagnostic": (kinematic, None)}
+    out: dict[str, Any] = {}
+    for name, (cfg, jax_dynamics) in comparisons.items():
+        robot = RobotClass.preset(cfg.dynamics) if isinstance(cfg.dynamics, str) else cfg.dynamics
+        out[name] = {"mujoco_robot_class": dataclasses.asdict(robot),
+                     "jax_dynamics": None if jax_dynamics is None else dataclasses.asdict(jax_dynamics)}
+        for geometry in ("hard", "generalization"):
+            t = time.perf_counter()
+            rows = reproduce(args.policy, draw_geometries(geometry, args.episodes, args.seed), cfg, jax_dynamics)
+            s = summarise(rows) | {"wall_time_s": round(time.perf_counter() - t, 1)}
+            print(f"{name:<22} {geometry:<15} identical steps before divergence {s['identical_step_share']:.1%}, "
+                  f"episodes identical {s['episodes_identical']}/{s['episodes']}, outcomes agree "
+                  f"{s['outcome_agreement']:.0%}")
+            out[name][geometry] = {"summary": s, "rows": rows}
+    return {"policy": _shown(args.policy), "geometry_key": SIM2SIM_KEY, "seed": args.seed,
+            "episodes_per_geometry": args.episodes,
+            "settings": {"lidar": "beams (the JAX world's 21 over ±60°), walls only", "noise_m": 0.0,
+                         "follower_delay_steps": REPRODUCTION.delay}, **out}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _args(argv)
+    if args.video is not None:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported
+    from lfjax.provenance import command_line, stamp
+
+    t = time.perf_counter()
+    record = reproduction(args) if args.reproduce else transfer(args)
+    record = {**stamp(command_line("python scripts/sim2sim.py", argv)), **record,
+              "wall_time_s": round(time.perf_counter() - t, 1)}  # the whole run, start-up and JAX compiles included
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(record, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
