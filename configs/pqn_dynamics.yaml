@@ -3,9 +3,11 @@
 # base to a near-kinematic one (log-uniform), an actuation lag of up to 0.15 s and a velocity loop of up to
 # 0.1 s. The range covers the `pioneer` and `sluggish` classes of lfjax.env.dynamics.PRESETS with room on
 # either side; the nominal world (exact (v, ω)) is its fast end. The leader observes its measured
-# (v, ω) (odometry), so it can tell a sluggish robot from a fast one.
+# (v, ω) (odometry), so it can tell a sluggish robot from a fast one. Twice pqn.yaml's budget (6 M env steps).
 inherit: pqn.yaml
 name: pqn_dynamics
+pqn:
+  total_env_steps: 6000000
 env:
   velocity_obs: true
   dynamics:

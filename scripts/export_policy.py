@@ -195,7 +195,8 @@ def export(run: Path, out: Path, onnx_path: Path | None = None, command: str | N
 
 # The committed policies a robot builder starts from: exported folder → source seed folder.
 HEADLINE = {**{f"pqn_seed{k}": f"results/runs/pqn/seed{k}" for k in range(5)},
-            **{f"robust_lr_val_seed{k}": f"results/runs/robust_lr_val/seed{k}" for k in range(3)}}
+            **{f"robust_lr_val_seed{k}": f"results/runs/robust_lr_val/seed{k}" for k in range(3)},
+            **{f"pqn_dynamics_seed{k}": f"results/runs/pqn_dynamics/seed{k}" for k in range(3)}}
 
 
 def export_headline(folder: Path, with_onnx: bool) -> None:

@@ -49,7 +49,7 @@ def test_pqn_ablations_differ_from_pqn_only_where_named():
               "pqn_uniform_actions": {"env.action_table"}, "pqn_plain_head": {"agent.dueling"},
               "pqn_no_layernorm": {"agent.layer_norm"},
               "pqn_curriculum": {"curriculum.enabled", "curriculum.phase1_end", "curriculum.phase2_end"},
-              "pqn_dynamics": {"env.velocity_obs"} | {f"env.dynamics.{k}" for k in ("enabled", "accel_min", "accel_max", "alpha_min",
+              "pqn_dynamics": {"env.velocity_obs", "pqn.total_env_steps"} | {f"env.dynamics.{k}" for k in ("enabled", "accel_min", "accel_max", "alpha_min",
                                                               "alpha_max", "lag_max", "tau_min", "tau_max")}}
     for name, fields in expect.items():
         diff = config_diff(pqn, to_dict(load_config(f"configs/{name}.yaml")))
