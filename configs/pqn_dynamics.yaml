@@ -3,11 +3,11 @@
 # base to a near-kinematic one (log-uniform), an actuation lag of up to 0.15 s and a velocity loop of up to
 # 0.1 s. The range covers the `pioneer` and `sluggish` classes of lfjax.env.dynamics.PRESETS with room on
 # either side; the nominal world (exact (v, ω)) is its fast end. The leader observes its measured
-# (v, ω) (odometry), so it can tell a sluggish robot from a fast one. Twice pqn.yaml's budget (6 M env steps).
+# (v, ω) (odometry), so it can tell a sluggish robot from a fast one. 8 M env steps, 2.7 × pqn.yaml's budget (6 M left seed 1 at fresh 98.0%).
 inherit: pqn.yaml
 name: pqn_dynamics
 pqn:
-  total_env_steps: 6000000
+  total_env_steps: 8000000
 env:
   velocity_obs: true
   dynamics:

@@ -6,7 +6,7 @@ report what happens, physically and under lfjax's training rules. Writes a JSON 
         --episodes 50 --out results/sim2sim/pqn_seed0_pioneer.json [--seed 0] [--lidar-noise 0.01] [--shield] \\
         [--video episode.gif]
     python scripts/sim2sim.py --reproduce --policy results/exported/pqn_seed0 --episodes 20 \\
-        --out results/sim2sim/reproduction.json
+        --out results/sim2sim/reproduction_pqn_seed0.json
 
 Transfer runs: every robot (the leader and the followers) is of the `--dynamics` class
 (`lfjax.env.dynamics.PRESETS`); the leader's LiDAR is a 360-ray full circle with Gaussian noise σ =
@@ -33,6 +33,7 @@ or matplotlib where no OpenGL context can be made (the record says which).
 from __future__ import annotations
 
 import argparse
+import math
 import dataclasses
 import json
 import os
@@ -53,6 +54,8 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0, help="which set of geometry draws")
     ap.add_argument("--followers", type=int, default=1, help="followers in a predecessor chain (world.md §17)")
     ap.add_argument("--lidar-noise", type=float, default=0.01, help="σ of the range noise, m")
+    ap.add_argument("--beam-dropout", type=float, default=0.0,
+                    help="probability each ray is dropped (reads 0 or +inf, evenly), in [0, 1]")
     ap.add_argument("--shield", action="store_true", help="pass the leader's commands through SafetyShield")
     ap.add_argument("--jax", action="store_true",
                     help="also run each episode in the JAX world under the same robot class and LiDAR noise")
@@ -64,6 +67,10 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
         ap.error("--episodes must be ≥ 1")
     if not 1 <= args.followers <= 8:
         ap.error("--followers must be in [1, 8]")
+    if not (args.lidar_noise >= 0 and math.isfinite(args.lidar_noise)):
+        ap.error(f"--lidar-noise must be in [0, inf), got {args.lidar_noise}")
+    if not 0 <= args.beam_dropout <= 1:
+        ap.error(f"--beam-dropout must be in [0, 1], got {args.beam_dropout}")
     return args
 
 
@@ -87,7 +94,7 @@ def transfer(args: argparse.Namespace) -> dict[str, Any]:
     policy = LeaderPolicy.load(args.policy)
     jax_world = _jax_world(args) if args.jax else None
     cfg = EpisodeConfig(dynamics=args.dynamics, lidar="full", lidar_noise=args.lidar_noise, shield=args.shield,
-                        num_followers=args.followers)
+                        num_followers=args.followers, beam_dropout=args.beam_dropout)
     rng = np.random.default_rng(args.seed)
     rows, backend = [], None
     for i, params in enumerate(draw_geometries(args.geometry, args.episodes, args.seed)):
@@ -104,7 +111,8 @@ def transfer(args: argparse.Namespace) -> dict[str, Any]:
     print(rep.table(label, summary))
     return {"policy": _shown(args.policy), **rep.world_record(RobotClass.preset(args.dynamics), args.dynamics),
             "geometry": args.geometry, "geometry_key": SIM2SIM_KEY, "seed": args.seed, "episodes": args.episodes,
-            "lidar": {"layout": "full", "rays": 360, "noise_m": args.lidar_noise, "sees_robots": True},
+            "lidar": {"layout": "full", "rays": 360, "noise_m": args.lidar_noise, "sees_robots": True,
+                      "beam_dropout": args.beam_dropout},
             "followers": args.followers, "follower_delay_steps": cfg.delay, "shield": args.shield,
             "jax_world": None if jax_world is None else {"dynamics": args.dynamics, "lidar_noise_m": args.lidar_noise},
             "video": None if args.video is None else {"file": _shown(args.video), "drawn_by": backend},

@@ -44,6 +44,7 @@ class EpisodeConfig:
     dynamics: str | RobotClass = "ideal"  # a robot class (a name in lfjax.env.dynamics.PRESETS), every robot's
     lidar: str = "full"  # the scan layout the policy gets (`lidar.LAYOUTS`)
     lidar_noise: float = 0.01  # m, σ of the Gaussian range noise
+    beam_dropout: float = 0.0  # probability a ray is dropped (the fault model's, world.md §16): reads 0 or +inf
     see_robots: bool = True  # the policy's LiDAR sees the other robots (the JAX world's sees only walls)
     num_followers: int = 1
     delay: int = 4  # control steps between a pose being sent and used (world.md §6: 4, fixed, lossless)
@@ -128,6 +129,7 @@ def leader_scan(world: MujocoWorld, cfg: EpisodeConfig, rng: np.random.Generator
     """The scan the leader's policy gets: the configured layout, noised and clipped."""
     _, angle_min, inc = lidar.layout_angles(cfg.lidar)
     ranges = lidar.noisy(world.scan(0, cfg.lidar, cfg.see_robots), cfg.lidar_noise, rng)
+    ranges = lidar.dropped(ranges, cfg.beam_dropout, rng)
     return LaserScan(ranges=ranges, angle_min=angle_min, angle_increment=inc, range_max=lidar.RANGE_MAX)
 
 
@@ -166,7 +168,8 @@ def _leader_command(policy: LeaderPolicy, scan: LaserScan, poses: np.ndarray, ve
     tracker.actions.append(int(policy.last_action))
     if shield is None:
         return v, omega
-    d = shield.filter(v, omega, scan.ranges, scan.angle_min, scan.angle_increment, scan.range_max)
+    d = shield.filter(v, omega, scan.ranges, scan.angle_min, scan.angle_increment, scan.range_max,
+                      range_min=lidar.RANGE_MIN)
     tracker.reasons[d.reason] = tracker.reasons.get(d.reason, 0) + 1
     return d.v, d.omega
 

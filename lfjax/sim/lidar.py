@@ -21,6 +21,7 @@ import numpy as np
 from lfjax.sim.model import ROBOT_GROUP, SCAN_HEIGHT, WALL_GROUP
 
 RANGE_MAX = 3.0  # m, the trained range
+RANGE_MIN = 0.05  # m, the scan's range_min: below it a reading is invalid (a dropped ray reading 0, REP 117)
 FULL_RAYS = 360
 JAX_BEAMS, JAX_FOV = 21, 2 * math.pi / 3
 LAYOUTS = ("full", "beams")
@@ -58,6 +59,17 @@ def cast(model: mujoco.MjModel, data: mujoco.MjData, pose: np.ndarray, angles: n
     dist = np.zeros(n, np.float64)
     mujoco.mj_multiRay(model, data, pnt, vec, groups, 1, body, geomid, dist, None, n, range_max)
     return np.where(geomid < 0, range_max, np.clip(dist, 0.0, range_max))  # [K]
+
+
+def dropped(ranges: np.ndarray, p: float, rng: np.random.Generator | None) -> np.ndarray:
+    """Each reading of ranges [K] dropped with probability p → [K]: half the drops read 0, half +inf (the two
+    ways drivers report a missing return; the runtime reads both as no return). p = 0: unchanged."""
+    if p <= 0:
+        return ranges
+    if rng is None:
+        raise ValueError("beam dropout needs a numpy Generator")
+    drop, zero = rng.random(ranges.shape) < p, rng.random(ranges.shape) < 0.5
+    return np.where(drop, np.where(zero, 0.0, np.inf), ranges)
 
 
 def noisy(ranges: np.ndarray, sigma: float, rng: np.random.Generator | None, range_max: float = RANGE_MAX
