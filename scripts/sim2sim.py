@@ -87,6 +87,7 @@ def transfer(args: argparse.Namespace) -> dict[str, Any]:
     import numpy as np
 
     from lfjax.sim import EpisodeConfig, LeaderPolicy, run_episode
+    from lfjax.sim.episode import robot_shield
     from lfjax.sim import report as rep
     from lfjax.sim.draws import SIM2SIM_KEY, draw_geometries
     from lfjax.sim.model import RobotClass
@@ -114,6 +115,7 @@ def transfer(args: argparse.Namespace) -> dict[str, Any]:
             "lidar": {"layout": "full", "rays": 360, "noise_m": args.lidar_noise, "sees_robots": True,
                       "beam_dropout": args.beam_dropout},
             "followers": args.followers, "follower_delay_steps": cfg.delay, "shield": args.shield,
+            "shield_config": dataclasses.asdict(robot_shield(RobotClass.preset(args.dynamics))) if args.shield else None,
             "jax_world": None if jax_world is None else {"dynamics": args.dynamics, "lidar_noise_m": args.lidar_noise},
             "video": None if args.video is None else {"file": _shown(args.video), "drawn_by": backend},
             "summary": summary, "rows": rows}

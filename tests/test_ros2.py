@@ -6,22 +6,25 @@ Covered: sensor-data QoS for scans; TwistStamped by default, Twist with use_stam
 enabled, zero when disabled; the reset service; the arrival latch; staleness from header stamps and the frame
 stack cleared after a pause; future stamps refused; scan frame_id checked; the pose from TF with the odom
 topic as the fallback; follower poses in other frames; the safety shield applied; the follower's PD law (a
-hand case, lfjax parity, a closed loop); the launch file declares both nodes; the package files.
+hand case, lfjax parity, a closed loop); the launch file declares both nodes; the package files; the
+stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults scripts/fuzz_nodes.py found (poses that are not
+finite or not unit quaternions, a scan that does not fit its header, non-finite commands or observations, NaN
+scan angles without the shield); the fuzz's checks as a hypothesis property, and its record.
 """
 
 from __future__ import annotations
 
 import ast
 import dataclasses
-import enum
 import importlib
 import importlib.util
+import json
 import math
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from types import ModuleType, SimpleNamespace
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -33,286 +36,47 @@ for path in (ROOT / "runtime", PKG):
     if str(path) not in sys.path:
         sys.path.insert(0, str(path))
 
-from lfjax_ros2 import core  # noqa: E402
+from lfjax_ros2 import core, standin  # noqa: E402
 from lfjax_ros2.follower_law import FollowerLaw, pd_command, point_errors, virtual_target  # noqa: E402
+from lfjax_ros2.standin import (  # noqa: E402
+    QOS_SENSOR_DATA,
+    Bool,
+    Buffer,
+    Header,
+    LaserScan,
+    Node,
+    Odometry,
+    Parameter,
+    Pose,
+    PoseStamped,
+    PoseWithCovariance,
+    Quaternion,
+    ReliabilityPolicy,
+    Time,
+    Transform,
+    TransformStamped,
+    Trigger,
+    Twist,
+    TwistStamped,
+    TwistWithCovariance,
+    Vector3,
+    _module,
+)
 
 SOURCE = ROOT / "results" / "runs" / "pqn" / "seed0"
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Stand-in ROS: messages as dataclasses with the ROS fields, a Node that records what it was asked for.
-
-
-@dataclasses.dataclass
-class Time:  # builtin_interfaces/Time
-    sec: int = 0
-    nanosec: int = 0
-
-
-@dataclasses.dataclass
-class Header:
-    stamp: Time = dataclasses.field(default_factory=Time)
-    frame_id: str = ""
-
-
-@dataclasses.dataclass
-class Vector3:
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-
-
-@dataclasses.dataclass
-class Quaternion:
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    w: float = 1.0
-
-
-@dataclasses.dataclass
-class Pose:
-    position: Vector3 = dataclasses.field(default_factory=Vector3)
-    orientation: Quaternion = dataclasses.field(default_factory=Quaternion)
-
-
-@dataclasses.dataclass
-class PoseStamped:
-    header: Header = dataclasses.field(default_factory=Header)
-    pose: Pose = dataclasses.field(default_factory=Pose)
-
-
-@dataclasses.dataclass
-class PoseWithCovariance:
-    pose: Pose = dataclasses.field(default_factory=Pose)
-
-
-@dataclasses.dataclass
-class Twist:
-    linear: Vector3 = dataclasses.field(default_factory=Vector3)
-    angular: Vector3 = dataclasses.field(default_factory=Vector3)
-
-
-@dataclasses.dataclass
-class TwistStamped:
-    header: Header = dataclasses.field(default_factory=Header)
-    twist: Twist = dataclasses.field(default_factory=Twist)
-
-
-@dataclasses.dataclass
-class TwistWithCovariance:
-    twist: Twist = dataclasses.field(default_factory=Twist)
-
-
-@dataclasses.dataclass
-class Odometry:
-    header: Header = dataclasses.field(default_factory=Header)
-    child_frame_id: str = ""
-    pose: PoseWithCovariance = dataclasses.field(default_factory=PoseWithCovariance)
-    twist: TwistWithCovariance = dataclasses.field(default_factory=TwistWithCovariance)
-
-
-@dataclasses.dataclass
-class LaserScan:
-    header: Header = dataclasses.field(default_factory=Header)
-    angle_min: float = 0.0
-    angle_max: float = 0.0
-    angle_increment: float = 0.0
-    range_min: float = 0.0
-    range_max: float = 0.0
-    ranges: list = dataclasses.field(default_factory=list)
-
-
-@dataclasses.dataclass
-class Bool:
-    data: bool = False
-
-
-@dataclasses.dataclass
-class Transform:
-    translation: Vector3 = dataclasses.field(default_factory=Vector3)
-    rotation: Quaternion = dataclasses.field(default_factory=Quaternion)
-
-
-@dataclasses.dataclass
-class TransformStamped:
-    header: Header = dataclasses.field(default_factory=Header)
-    child_frame_id: str = ""
-    transform: Transform = dataclasses.field(default_factory=Transform)
-
-
-class Trigger:
-    @dataclasses.dataclass
-    class Request:
-        pass
-
-    @dataclasses.dataclass
-    class Response:
-        success: bool = False
-        message: str = ""
-
-
-class ReliabilityPolicy(enum.Enum):
-    RELIABLE = 1
-    BEST_EFFORT = 2
-
-
-QOS_SENSOR_DATA = SimpleNamespace(reliability=ReliabilityPolicy.BEST_EFFORT, depth=5)
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 100.0
-
-    def now(self) -> SimpleNamespace:
-        ns = int(round(self.t * 1e9))
-        return SimpleNamespace(nanoseconds=ns, to_msg=lambda: Time(ns // 10**9, ns % 10**9))
-
-
-class Publisher:
-    def __init__(self, msg_type: type, topic: str, qos: Any) -> None:
-        self.msg_type, self.topic, self.qos, self.messages = msg_type, topic, qos, []
-
-    def publish(self, msg: Any) -> None:
-        assert isinstance(msg, self.msg_type), (type(msg), self.msg_type)
-        self.messages.append(msg)
-
-
-class Logger:
-    def __init__(self) -> None:
-        self.lines: list[tuple[str, str]] = []
-
-    def info(self, text: str, **kwargs: Any) -> None:
-        self.lines.append(("info", text))
-
-    def warning(self, text: str, **kwargs: Any) -> None:
-        self.lines.append(("warn", text))
-
-    warn = warning
-
-    def error(self, text: str, **kwargs: Any) -> None:
-        self.lines.append(("error", text))
-
-
-class Parameter:  # rclpy.parameter.Parameter(name, value=...)
-    def __init__(self, name: str, type_: Any = None, value: Any = None) -> None:
-        self.name, self.value = name, value
-
-
-class Node:
-    """rclpy.node.Node as far as the package uses it; `parameter_overrides` as in rclpy."""
-
-    clock = Clock()
-
-    def __init__(self, node_name: str, *, parameter_overrides: list | None = None, **kwargs: Any) -> None:
-        self.name = node_name
-        self.overrides = {p.name: p.value for p in parameter_overrides or []}
-        self.parameters: dict[str, Any] = {}
-        self.descriptors: dict[str, Any] = {}
-        self.subscriptions: dict[str, SimpleNamespace] = {}
-        self.publishers: dict[str, Publisher] = {}
-        self.services: dict[str, SimpleNamespace] = {}
-        self.timers: list[SimpleNamespace] = []
-        self.logger = Logger()
-
-    def declare_parameter(self, name: str, value: Any = None, descriptor: Any = None) -> Parameter:
-        self.parameters[name] = self.overrides.get(name, value)
-        self.descriptors[name] = descriptor
-        return Parameter(name, value=self.parameters[name])
-
-    def get_parameter(self, name: str) -> Parameter:
-        return Parameter(name, value=self.parameters[name])
-
-    def create_subscription(self, msg_type: type, topic: str, callback: Any, qos: Any) -> SimpleNamespace:
-        self.subscriptions[topic] = SimpleNamespace(msg_type=msg_type, callback=callback, qos=qos)
-        return self.subscriptions[topic]
-
-    def create_publisher(self, msg_type: type, topic: str, qos: Any) -> Publisher:
-        self.publishers[topic] = Publisher(msg_type, topic, qos)
-        return self.publishers[topic]
-
-    def create_service(self, srv_type: type, name: str, callback: Any) -> SimpleNamespace:
-        self.services[name] = SimpleNamespace(srv_type=srv_type, callback=callback)
-        return self.services[name]
-
-    def create_timer(self, period: float, callback: Any) -> SimpleNamespace:
-        self.timers.append(SimpleNamespace(period=period, callback=callback))
-        return self.timers[-1]
-
-    def get_clock(self) -> Clock:
-        return Node.clock
-
-    def get_logger(self) -> Logger:
-        return self.logger
-
-    def destroy_node(self) -> None:
-        pass
-
-
-class TransformException(Exception):
-    pass
-
-
-class LookupException(TransformException):
-    pass
-
-
-class Buffer:
-    """tf2_ros.Buffer holding transforms set by the test: (target, source) → TransformStamped."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self.transforms: dict[tuple[str, str], TransformStamped] = {}
-
-    def lookup_transform(self, target: str, source: str, time: Any, *args: Any, **kwargs: Any) -> TransformStamped:
-        if (target, source) not in self.transforms:
-            raise LookupException(f'"{source}" passed to lookupTransform argument source_frame does not exist')
-        return self.transforms[(target, source)]
-
-
-class TransformListener:
-    def __init__(self, buffer: Buffer, node: Any, *args: Any, **kwargs: Any) -> None:
-        self.buffer, self.node = buffer, node
-
-
-def _module(name: str, **attrs: Any) -> ModuleType:
-    mod = ModuleType(name)
-    for k, v in attrs.items():
-        setattr(mod, k, v)
-    return mod
+# Stand-in ROS (lfjax_ros2.standin): messages as dataclasses with the ROS fields, a Node that records what it
+# was asked for.
 
 
 @pytest.fixture
 def ros(monkeypatch):
     """Stand-in ROS modules in sys.modules → `lfjax_ros2.ros.load()` of them."""
-    rclpy = _module("rclpy", init=lambda args=None: None, spin=lambda node: None, try_shutdown=lambda: None)
-    modules = {
-        "rclpy": rclpy,
-        "rclpy.node": _module("rclpy.node", Node=Node),
-        "rclpy.qos": _module("rclpy.qos", qos_profile_sensor_data=QOS_SENSOR_DATA, ReliabilityPolicy=ReliabilityPolicy),
-        "rclpy.time": _module("rclpy.time", Time=lambda *a, **k: SimpleNamespace(nanoseconds=0)),
-        "rclpy.parameter": _module("rclpy.parameter", Parameter=Parameter),
-        "rcl_interfaces": _module("rcl_interfaces"),
-        "rcl_interfaces.msg": _module("rcl_interfaces.msg",
-                                      ParameterDescriptor=lambda **k: SimpleNamespace(**k)),
-        "geometry_msgs": _module("geometry_msgs"),
-        "geometry_msgs.msg": _module("geometry_msgs.msg", PoseStamped=PoseStamped, Twist=Twist,
-                                     TwistStamped=TwistStamped, TransformStamped=TransformStamped),
-        "nav_msgs": _module("nav_msgs"),
-        "nav_msgs.msg": _module("nav_msgs.msg", Odometry=Odometry),
-        "sensor_msgs": _module("sensor_msgs"),
-        "sensor_msgs.msg": _module("sensor_msgs.msg", LaserScan=LaserScan),
-        "std_msgs": _module("std_msgs"),
-        "std_msgs.msg": _module("std_msgs.msg", Bool=Bool, Header=Header),
-        "std_srvs": _module("std_srvs"),
-        "std_srvs.srv": _module("std_srvs.srv", Trigger=Trigger),
-        "tf2_ros": _module("tf2_ros", Buffer=Buffer, TransformListener=TransformListener,
-                           TransformException=TransformException, LookupException=LookupException),
-    }
-    for name, mod in modules.items():
+    for name, mod in standin.modules().items():
         monkeypatch.setitem(sys.modules, name, mod)
-    for parent, child in (("rclpy", "node"), ("rclpy", "qos"), ("rclpy", "time"), ("rclpy", "parameter")):
-        setattr(modules[parent], child, modules[f"{parent}.{child}"])
-    Node.clock = Clock()
+    standin.reset_clock()
     from lfjax_ros2 import ros as adapter
 
     return adapter.load()
@@ -921,3 +685,135 @@ def test_core_helpers():
     assert report(core.Decision(0, 0, "b", warn=True), 0.2) == ("warn", "b")
     assert report(core.Decision(0, 0, "b", warn=True), 0.5) is None
     assert report(core.Decision(0, 0, "b", warn=True), 1.3) == ("warn", "b")
+
+
+def test_standin_install_puts_back_sys_modules():
+    before = {name: sys.modules.get(name) for name in standin.modules()}
+    with standin.install() as ros:
+        assert sys.modules["rclpy.node"].Node is standin.Node and ros.Node is standin.Node
+        assert ros.tf2_ros.Buffer is Buffer and standin.Node.clock.t == 100.0
+        with pytest.raises(AssertionError):
+            Time(2**31, 0)  # rclpy's ranges: sec int32, nanosec uint32
+    assert {name: sys.modules.get(name) for name in before} == before
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Faults scripts/fuzz_nodes.py found (each failed before its fix), and the fuzz itself
+
+
+def _with_orientation(msg: Any, q: tuple) -> Any:
+    pose = msg.pose.pose if isinstance(msg, Odometry) else msg.pose
+    pose.orientation = Quaternion(*q)
+    return msg
+
+
+def test_poses_that_are_not_finite_or_not_unit_quaternions_are_refused(ros, exported):
+    """A zero or scaled quaternion gave a wrong heading (atan2 of a non-unit quaternion) and the node drove on
+    it; a NaN pose reached the follower's law (and, without a shield, the motors)."""
+    node = leader(ros, exported, start_enabled=True)
+    now = Node.clock.t
+    feed_leader(node)
+    for q, why in (((0.0, 0.0, 0.0, 0.0), "unit quaternion"), ((0.0, 0.0, 7.07, 7.07), "unit quaternion"),
+                   ((0.0, 0.0, math.nan, 1.0), "not finite")):
+        node.subscriptions["odom"].callback(_with_orientation(odom_msg(now, START), q))
+        assert tick(node, 0.0) == (0.0, 0.0) and why in node.last_decision.status and node.last_decision.warn
+    node.subscriptions["odom"].callback(odom_msg(now, (math.nan, 1.7, 0.0)))
+    assert tick(node, 0.0) == (0.0, 0.0) and "odom refused: pose is not finite" in node.last_decision.status
+    q = _quat(START[2])
+    near = tuple(1.004 * c for c in (q.x, q.y, q.z, q.w))  # |q|² = 1.008: within tf2's tolerance
+    node.subscriptions["odom"].callback(_with_orientation(odom_msg(now, START), near))
+    tick(node, 0.0)
+    assert node.last_decision.acted
+    node.subscriptions["follower_pose"].callback(pose_msg(now, (math.inf, 0.0, 0.0), "base_link"))
+    assert tick(node, 0.0) == (0.0, 0.0) and "follower_pose refused" in node.last_decision.status
+    follower = make_node(ros, "follower", start_enabled=True, use_tf=False, use_scan=False, **{"shield__enabled": False})
+    feed_follower(follower, (0.0, 0.0, 0.0), (1.9, 0.0, 0.0))
+    assert tick(follower, 0.0)[0] > 0
+    follower.subscriptions["leader_pose"].callback(_with_orientation(pose_msg(now, (1.9, 0.0, 0.0), "odom"), (0, 0, 0, 0)))
+    assert tick(follower, 0.0) == (0.0, 0.0) and "leader_pose refused" in follower.last_decision.status
+    follower.subscriptions["leader_pose"].callback(pose_msg(now, (1.9, math.nan, 0.0), "odom"))
+    assert tick(follower, 0.0) == (0.0, 0.0) and "not finite" in follower.last_decision.status
+
+
+def test_the_shield_refuses_a_scan_whose_ranges_do_not_fit_its_header(ros, exported):
+    """The node did not pass angle_max to the shield: a truncated scan (400 of its 541 rays, still covering
+    ±60°) was used as if whole."""
+    node = leader(ros, exported, start_enabled=True)
+    feed_leader(node)
+    tick(node, 0.0)
+    assert node.last_decision.acted and node.core.inputs.get("scan").value.angle_max == pytest.approx(FOV / 2)
+    feed_leader(node, scan=scan_msg(Node.clock.t, ranges=[math.inf] * 400))
+    assert tick(node, 0.0) == (0.0, 0.0) and node.last_decision.status == "shield: stop_invalid_scan"
+
+
+def test_the_follower_without_a_shield_never_publishes_a_non_finite_command(ros):
+    """Finite poses so far apart that their difference overflows made the PD law return NaN, which went to
+    the motors when the shield was off."""
+    node = make_node(ros, "follower", start_enabled=True, use_tf=False, use_scan=False, **{"shield__enabled": False})
+    feed_follower(node, (-1.7e308, 0.0, 0.0), (1.7e308, 0.0, 0.0))
+    assert tick(node, 0.0) == (0.0, 0.0)
+    assert "is not finite" in node.last_decision.status and node.last_decision.warn and node.core.gate.paused
+
+
+def test_the_leader_without_a_shield_stops_for_a_scan_with_nan_angles(ros, exported):
+    """resample_scan let NaN ray angles through (NaN gaps compare as covering every beam): the leader drove on
+    a scan whose angle_min was NaN."""
+    node = leader(ros, exported, start_enabled=True, **{"shield__enabled": False})
+    scan = scan_msg(Node.clock.t)
+    scan.angle_min = math.nan
+    feed_leader(node, scan=scan)
+    assert tick(node, 0.0) == (0.0, 0.0) and "angle_min must be finite" in node.last_decision.status
+
+
+def test_the_leader_stops_rather_than_act_on_a_non_finite_observation(ros, exported):
+    """A follower 1e300 m away made the leader–follower distance inf and the Q-values NaN; argmax then
+    picked action 0 (turn in place at full rate)."""
+    node = leader(ros, exported, start_enabled=True, **{"shield__enabled": False})
+    feed_leader(node, follower=(1e300, 0.0, 0.0))
+    with np.errstate(all="ignore"):
+        assert tick(node, 0.0) == (0.0, 0.0)
+    assert "observation is not finite" in node.last_decision.status and not node.last_decision.acted
+
+
+def _load_script(name: str) -> Any:
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+fuzz_nodes = _load_script("fuzz_nodes")
+
+
+@pytest.fixture(scope="module")
+def fuzz_policies(tmp_path_factory) -> dict:
+    """results/exported/pqn_seed0 and pqn_dynamics_seed0, exported into a temporary folder when missing."""
+    return fuzz_nodes.policy_dirs(tmp_path_factory.mktemp("fuzz_policies"))
+
+
+def test_nodes_keep_their_promises_under_fuzzing(fuzz_policies):
+    """scripts/fuzz_nodes.py's checks as a hypothesis property: a drawn node (leader or follower, drawn
+    parameters) through up to 40 drawn generator steps (rounds of messages and a tick, single messages,
+    ticks, enable, reset, TF changes, clock jumps; each with a drawn fault rate)."""
+    from hypothesis import HealthCheck, given, settings
+
+    @settings(max_examples=250, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(fuzz_nodes.episode_strategy(max_steps=40))
+    def run(case: tuple) -> None:
+        spec, events = case
+        with standin.install() as ros, np.errstate(all="ignore"):
+            tally = fuzz_nodes.run_episode(spec, events, ros, fuzz_policies)
+        assert tally.failures() == 0, json.dumps(tally.first, indent=1, default=str)[:3000]
+
+    run()
+
+
+def test_fuzz_script_writes_its_record(tmp_path, fuzz_policies):
+    out = tmp_path / "fuzz_nodes.json"
+    with np.errstate(all="ignore"):
+        assert fuzz_nodes.main(["--examples", "1500", "--seed", "3", "--out", str(out)]) == 0
+    rec = json.loads(out.read_text())
+    assert rec["command"].startswith("python scripts/fuzz_nodes.py") and rec["git_commit"] and rec["cpu"]
+    assert rec["inputs"] == 1500 and rec["ticks"] > 0 and all(rec[k] == 0 for k in fuzz_nodes.CHECKS)
+    assert set(rec["stops"]) and rec["commands_published"] >= rec["ticks"]

@@ -19,7 +19,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from lfjax_runtime import FollowerLaw, LaserScan, LeaderPolicy, Mission, SafetyShield, relative_pose
+from lfjax_runtime import FollowerLaw, LaserScan, LeaderPolicy, Mission, SafetyShield, ShieldConfig, relative_pose
 from lfjax_runtime.observation import clearance
 
 from lfjax.env import geometry as geo
@@ -174,6 +174,12 @@ def _leader_command(policy: LeaderPolicy, scan: LaserScan, poses: np.ndarray, ve
     return d.v, d.omega
 
 
+def robot_shield(robot: RobotClass) -> ShieldConfig:
+    """The shield of a robot of this class: its rate limits are the robot's acceleration limits (the ideal
+    class's are so high that they never bind), the rest the defaults."""
+    return ShieldConfig(accel_v=robot.accel, accel_omega=robot.alpha)
+
+
 def run_episode(policy: LeaderPolicy, params: geo.EnvParams, cfg: EpisodeConfig = EpisodeConfig(),
                 rng: np.random.Generator | None = None, record: bool = False, hook: StepHook | None = None
                 ) -> EpisodeResult:
@@ -186,7 +192,7 @@ def run_episode(policy: LeaderPolicy, params: geo.EnvParams, cfg: EpisodeConfig 
     mission, d_coll = mission_of(params), float(np.asarray(params.d_coll))
     policy.reset()
     followers = Followers(cfg.num_followers, cfg.delay)
-    shield = SafetyShield() if cfg.shield else None
+    shield = SafetyShield(robot_shield(world.robot)) if cfg.shield else None
     if shield is not None:
         shield.reset()
     tracker, outcome, contacts, t = _Tracker(), "timeout", [], 0

@@ -98,10 +98,12 @@ def resample_scan(
     interpolating between rays would blur it). `mode="min"` takes the minimum over the rays within each trained
     beam's angular cell (± half the beam spacing), which sees thin obstacles between beams but reads oblique
     walls short. Raises `ValueError` if some trained beam has no scan ray within half an increment (the scan
-    does not cover ±fov/2)."""
+    does not cover ±fov/2) or angle_min is not finite."""
     r = np.asarray(ranges, np.float64)
     if r.ndim != 1 or r.size == 0:
         raise ValueError(f"scan ranges must be a non-empty 1-D sequence, got shape {r.shape}")
+    if not math.isfinite(angle_min):  # NaN ray angles would pass the coverage check below
+        raise ValueError(f"scan angle_min must be finite, got {angle_min!r}")
     if not (math.isfinite(angle_increment) and angle_increment != 0) and r.size > 1:
         raise ValueError(f"scan angle_increment must be finite and non-zero, got {angle_increment!r}")
     if mode not in ("nearest", "min"):

@@ -126,7 +126,8 @@ class LeaderPolicy:
     def observe(self, scan: Any, leader_pose: Any, follower_rel: Any, mission: Mission,
                 follower_clearance: float | None = None, velocity: Any = None) -> np.ndarray:
         """Advance the milestone latches and the frame stack with this step's data → the stacked observation
-        [frame_stack · frame_dim] float32 (what `act` feeds the network). Arguments as for `act`."""
+        [frame_stack · frame_dim] float32 (what `act` feeds the network). Arguments as for `act`. Raises
+        `ValueError` for inputs it cannot use, a frame that is not finite among them."""
         cfg = self.obs_config
         pose = np.asarray(leader_pose, np.float64).reshape(-1)[:3]
         rel = np.asarray(follower_rel, np.float64).reshape(-1)[:2]
@@ -149,6 +150,8 @@ class LeaderPolicy:
                 raise ValueError("velocity must be finite (v, ω)")
         frame = observe_frame(cfg, pose, rel, target, flags, beams, self.prev_command, float(follower_clearance),
                               velocity)
+        if not np.all(np.isfinite(frame)):  # e.g. poses so far out that distances overflow: the Q-values would be NaN
+            raise ValueError("the observation is not finite (a pose or distance too large?)")
         self.frames = push_frame(self.frames, frame, self.frame_stack)
         self.last_frame = frame
         return self.frames.reshape(-1)

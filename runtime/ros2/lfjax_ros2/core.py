@@ -25,6 +25,9 @@ SHIELD_FIELDS = ("body_radius", "stop_distance", "slow_distance", "corridor_half
 # at 1°, so it clips and rate-limits the command and sees nothing to stop for.
 FREE_SCAN_RAYS = 121
 
+# An orientation whose squared norm is further from 1 is refused (tf2's tolerance for transforms).
+QUATERNION_TOLERANCE = 0.01
+
 # A pose (x, y, θ) of frame `source` in frame `target` from TF, or None: (target, source) → Sample | None.
 Lookup = Callable[[str, str], "Sample | None"]
 
@@ -51,6 +54,20 @@ def wrap(a: float) -> float:
 def pose_of(p: Any) -> np.ndarray:
     """A geometry_msgs/Pose → (x, y, θ) [3]."""
     return np.array([float(p.position.x), float(p.position.y), yaw_from_quaternion(p.orientation)])
+
+
+def pose_problem(p: Any) -> str | None:
+    """Why a geometry_msgs/Pose cannot be used, or None: its x or y or an orientation component is not finite,
+    or the orientation is not a unit quaternion (|q|² further than QUATERNION_TOLERANCE from 1, as tf2 refuses
+    for transforms: the heading read from it would be wrong; a zero quaternion has none)."""
+    q = p.orientation
+    values = [float(v) for v in (p.position.x, p.position.y, q.x, q.y, q.z, q.w)]
+    if not all(math.isfinite(v) for v in values):
+        return "pose is not finite"
+    norm2 = sum(v * v for v in values[2:])
+    if not abs(norm2 - 1.0) <= QUATERNION_TOLERANCE:
+        return f"orientation is not a unit quaternion (|q|² = {norm2:.3g})"
+    return None
 
 
 def pose_of_transform(t: Any) -> np.ndarray:
@@ -92,19 +109,22 @@ def fill_twist(twist: Any, v: float, omega: float) -> Any:
 @dataclasses.dataclass
 class Scan:
     """The fields of a sensor_msgs/LaserScan the policy and the shield read (angles already corrected for a
-    rotated mount)."""
+    rotated mount). `angle_max` (None: not known) lets the shield check that the ranges fit the header."""
 
     ranges: np.ndarray
     angle_min: float
     angle_increment: float
     range_max: float
     range_min: float = 0.0
+    angle_max: float | None = None
 
 
 def scan_of(msg: Any, angle_offset: float = 0.0) -> Scan:
     """A sensor_msgs/LaserScan → `Scan` (angles shifted by `angle_offset`, rad)."""
+    angle_max = getattr(msg, "angle_max", None)
     return Scan(np.asarray(msg.ranges, np.float64), float(msg.angle_min) + angle_offset, float(msg.angle_increment),
-                float(msg.range_max), float(getattr(msg, "range_min", 0.0)))
+                float(msg.range_max), float(getattr(msg, "range_min", 0.0)),
+                None if angle_max is None else float(angle_max) + angle_offset)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -137,23 +157,28 @@ class Inputs:
     """The newest accepted message of each input, as `Sample`s, and why the last one of each was refused.
 
     `offer` checks a message's stamp against the node clock (a stamp more than `future_tolerance` ahead is
-    refused: the clocks disagree, and the message would read as fresh for too long) and its frame against the
-    one expected (empty: any). A refused message drops the input's previous sample too, so the node stops
-    until a good one arrives; `problem` then names the refusal."""
+    refused: the clocks disagree, and the message would read as fresh for too long), its frame against the
+    one expected (empty: any), and takes the caller's verdict on its content (`invalid`, e.g.
+    `pose_problem`). A refused message drops the input's previous sample too, so the node stops until a good
+    one arrives; `problem` then names the refusal."""
 
     def __init__(self, timeout: float, future_tolerance: float):
         self.timeout, self.future_tolerance = float(timeout), float(future_tolerance)
         self.samples: dict[str, Sample] = {}
         self.refused: dict[str, str] = {}
 
-    def offer(self, name: str, value: Any, header: Any, now: float, expected_frame: str = "") -> str | None:
-        """Accept (→ None) or refuse (→ the reason) one message's value with its header."""
+    def offer(self, name: str, value: Any, header: Any, now: float, expected_frame: str = "",
+              invalid: str | None = None) -> str | None:
+        """Accept (→ None) or refuse (→ the reason) one message's value with its header; `invalid`: why its
+        content cannot be used (None: it can)."""
         stamp, frame = stamp_to_sec(header.stamp), str(header.frame_id)
         reason = None
         if expected_frame and frame != expected_frame:
             reason = f"{name} frame {frame!r} is not {expected_frame!r}"
         elif now - stamp < -self.future_tolerance:
             reason = f"{name} refused: stamped {stamp - now:.3f} s in the future"
+        elif invalid:
+            reason = f"{name} refused: {invalid}"
         if reason is None:
             self.samples[name] = Sample(value, stamp, frame)
             self.refused.pop(name, None)
@@ -269,14 +294,17 @@ class Gate:
         """The controller's (v, ω) through the shield (when there is one) → the decision. `age`: seconds since
         the oldest input the command was computed from was stamped; `scan` None: a robot without a LiDAR (the
         shield is shown free space: it clips and rate-limits only). A shield stop ("stop_*") is reported as a
-        warning; slowing, rate limits and clipping are normal driving (`Decision.shield` says which)."""
+        warning; slowing, rate limits and clipping are normal driving (`Decision.shield` says which). Without a
+        shield a command that is not finite stops (paused, as any stop)."""
         asked = (float(v), float(omega))
         if self.shield is None:
+            if not (math.isfinite(asked[0]) and math.isfinite(asked[1])):  # nothing else would catch it
+                return self.stop(f"stopped: the controller's command {asked} is not finite", warn=True)
             return Decision(asked[0], asked[1], "driving", acted=True, asked=asked)
         if scan is None:
             scan = Scan(np.full(FREE_SCAN_RAYS, np.inf), -math.pi / 3, 2 * math.pi / 3 / (FREE_SCAN_RAYS - 1), 1.0)
         d = self.shield.filter(asked[0], asked[1], scan.ranges, scan.angle_min, scan.angle_increment, scan.range_max,
-                               range_min=scan.range_min, age=float(age))
+                               range_min=scan.range_min, age=float(age), angle_max=scan.angle_max)
         reason = str(d.reason)
         stop = reason.startswith("stop_")
         return Decision(float(d.v), float(d.omega), f"shield: {reason}" if stop else "driving", warn=stop, acted=True,

@@ -34,6 +34,7 @@ from lfjax_ros2.core import (
     in_frame,
     make_shield,
     pose_of,
+    pose_problem,
     pose_source,
     scan_of,
     shield_parameters,
@@ -84,8 +85,9 @@ class FollowerCore:
     """The follower's decision each tick from its latest inputs, without ROS.
 
     Stops (zero) while disabled and while its own pose, the leader pose or (with `use_scan`) the scan is
-    missing, stale by its header stamp, stamped in the future or in a frame it cannot place; after any stop
-    the PD law's previous errors and the delay line are cleared before it drives again."""
+    missing, stale by its header stamp, stamped in the future, in a frame it cannot place, or (a pose) not
+    finite or not a unit quaternion, and (without a shield) when the law's command is not finite; after any
+    stop the PD law's previous errors and the delay line are cleared before it drives again."""
 
     def __init__(self, law: FollowerLaw, params: Mapping[str, Any], shield: Any = None):
         self.law = law
@@ -99,13 +101,15 @@ class FollowerCore:
         self.target: np.ndarray | None = None  # the leader pose (odom_frame) the last step chased
 
     def on_odom(self, msg: Any, now: float) -> str | None:
-        return self.inputs.offer("odom", pose_of(msg.pose.pose), msg.header, now, self.odom_frame)
+        return self.inputs.offer("odom", pose_of(msg.pose.pose), msg.header, now, self.odom_frame,
+                                 invalid=pose_problem(msg.pose.pose))
 
     def on_leader_pose(self, msg: Any, now: float) -> str | None:
-        return self.inputs.offer("leader_pose", pose_of(msg.pose), msg.header, now)
+        return self.inputs.offer("leader_pose", pose_of(msg.pose), msg.header, now, invalid=pose_problem(msg.pose))
 
     def on_leader_odom(self, msg: Any, now: float) -> str | None:
-        return self.inputs.offer("leader_pose", pose_of(msg.pose.pose), msg.header, now)
+        return self.inputs.offer("leader_pose", pose_of(msg.pose.pose), msg.header, now,
+                                 invalid=pose_problem(msg.pose.pose))
 
     def on_scan(self, msg: Any, now: float) -> str | None:
         scan = scan_of(msg, float(self.params["scan_angle_offset"]))

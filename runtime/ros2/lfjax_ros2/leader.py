@@ -31,6 +31,7 @@ from lfjax_ros2.core import (
     in_frame,
     make_shield,
     pose_of,
+    pose_problem,
     pose_source,
     scan_of,
     shield_parameters,
@@ -78,9 +79,10 @@ class LeaderCore:
     """The leader's decision each tick from its latest inputs, without ROS.
 
     Stops (zero) while disabled, once arrived (latched until `reset`), while an input is missing, stale by its
-    header stamp, stamped in the future or in the wrong frame, or when the scan does not cover ±60°; after any
-    stop the policy's frame stack and previous command are cleared before it acts again (its milestone
-    latches are kept: a pause is not a new run). `reset()` forgets the run: policy, arrival, shield."""
+    header stamp, stamped in the future or in the wrong frame, or (a pose) not finite or not a unit quaternion,
+    or when the scan does not cover ±60° or the observation is not finite; after any stop the policy's frame
+    stack and previous command are cleared before it acts again (its milestone latches are kept: a pause is not
+    a new run). `reset()` forgets the run: policy, arrival, shield."""
 
     def __init__(self, policy: LeaderPolicy, mission: Mission, params: Mapping[str, Any], shield: Any = None):
         self.policy, self.mission = policy, mission
@@ -102,10 +104,11 @@ class LeaderCore:
         # The twist (nav_msgs: in the child frame, base_link) is what a velocity-observing policy reads.
         twist = (float(msg.twist.twist.linear.x), float(msg.twist.twist.angular.z))
         self.inputs.offer("odom_twist", twist, msg.header, now, self.odom_frame)
-        return self.inputs.offer("odom", pose_of(msg.pose.pose), msg.header, now, self.odom_frame)
+        return self.inputs.offer("odom", pose_of(msg.pose.pose), msg.header, now, self.odom_frame,
+                                 invalid=pose_problem(msg.pose.pose))
 
     def on_follower(self, msg: Any, now: float) -> str | None:
-        return self.inputs.offer("follower_pose", pose_of(msg.pose), msg.header, now)
+        return self.inputs.offer("follower_pose", pose_of(msg.pose), msg.header, now, invalid=pose_problem(msg.pose))
 
     # state ------------------------------------------------------------------------------------------------
     def clear_memory(self) -> None:
