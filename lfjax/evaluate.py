@@ -23,8 +23,8 @@ import numpy as np
 
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
-from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
 from lfjax.env.dynamics import DynamicsConfig, preset
+from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
 from lfjax.env.faults import FaultConfig, FaultParams, as_fault_params
 from lfjax.env.wrappers import FrameStack
 from lfjax.policy import Policy

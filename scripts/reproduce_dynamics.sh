@@ -5,7 +5,8 @@
 #   2. exported for the runtime                           → results/exported/ (not committed)
 #   3. the JAX world under each robot class, clean key    → results/dynamics/
 #   4. the MuJoCo proving ground: reproduction, transfer of the headline and dynamics-robust policies across
-#      robot classes, with and without the shield, with and without LiDAR faults → results/sim2sim/
+#      robot classes, with and without the shield, with and without LiDAR faults → results/sim2sim/;
+#      the ROS 2 nodes fuzzed with the new exports among their policies → results/fuzz_nodes.json
 # Usage: scripts/reproduce_dynamics.sh [STEP ...]   (default: all four, in order)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,6 +40,7 @@ for step in "${steps[@]}"; do
            $SIM --policy results/exported/$p --dynamics $d --episodes 200 --out results/sim2sim/${p}_$d.json
          done
          $SIM --policy results/exported/$p --dynamics sluggish --episodes 200 --shield --out results/sim2sim/${p}_sluggish_shield.json
+         $SIM --policy results/exported/$p --dynamics sluggish --episodes 200 --follower-law path --out results/sim2sim/${p}_sluggish_path.json
          for s in "" "--shield"; do  # the fault model's LiDAR half: noise σ 0.05 m, 20% of rays dropped (0 or +inf)
            $SIM --policy results/exported/$p --dynamics sluggish --episodes 200 --lidar-noise 0.05 --beam-dropout 0.2 $s \
              --out results/sim2sim/${p}_sluggish_faults${s:+_shield}.json
@@ -47,7 +49,8 @@ for step in "${steps[@]}"; do
        python scripts/sim2sim.py --policy results/exported/pqn_seed0 --dynamics pioneer --episodes 1 \
          --video docs/figures/sim2sim_pioneer.gif --out results/sim2sim/video_pqn_seed0_pioneer.json
        python scripts/sim2sim.py --policy results/exported/pqn_dynamics_seed0 --dynamics sluggish --episodes 1 \
-         --video docs/figures/sim2sim_sluggish.gif --out results/sim2sim/video_pqn_dynamics_seed0_sluggish.json ;;
+         --video docs/figures/sim2sim_sluggish.gif --out results/sim2sim/video_pqn_dynamics_seed0_sluggish.json
+       python scripts/fuzz_nodes.py --examples 100000 --out results/fuzz_nodes.json ;;  # its leaders include pqn_dynamics_seed0
     *) echo "unknown step $step (1..4)" >&2; exit 2 ;;
   esac
 done

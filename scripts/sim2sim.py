@@ -33,9 +33,9 @@ or matplotlib where no OpenGL context can be made (the record says which).
 from __future__ import annotations
 
 import argparse
-import math
 import dataclasses
 import json
+import math
 import os
 import sys
 import time
@@ -57,6 +57,8 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--beam-dropout", type=float, default=0.0,
                     help="probability each ray is dropped (reads 0 or +inf, evenly), in [0, 1]")
     ap.add_argument("--shield", action="store_true", help="pass the leader's commands through SafetyShield")
+    ap.add_argument("--follower-law", choices=("pd", "path"), default="pd",
+                    help="pd: the paper's law on the received pose; path: the same law on the leader's received path")
     ap.add_argument("--jax", action="store_true",
                     help="also run each episode in the JAX world under the same robot class and LiDAR noise")
     ap.add_argument("--video", type=Path, default=None, help="a GIF of the first episode")
@@ -87,15 +89,15 @@ def transfer(args: argparse.Namespace) -> dict[str, Any]:
     import numpy as np
 
     from lfjax.sim import EpisodeConfig, LeaderPolicy, run_episode
-    from lfjax.sim.episode import robot_shield
     from lfjax.sim import report as rep
     from lfjax.sim.draws import SIM2SIM_KEY, draw_geometries
+    from lfjax.sim.episode import robot_shield
     from lfjax.sim.model import RobotClass
 
     policy = LeaderPolicy.load(args.policy)
     jax_world = _jax_world(args) if args.jax else None
     cfg = EpisodeConfig(dynamics=args.dynamics, lidar="full", lidar_noise=args.lidar_noise, shield=args.shield,
-                        num_followers=args.followers, beam_dropout=args.beam_dropout)
+                        num_followers=args.followers, beam_dropout=args.beam_dropout, follower_law=args.follower_law)
     rng = np.random.default_rng(args.seed)
     rows, backend = [], None
     for i, params in enumerate(draw_geometries(args.geometry, args.episodes, args.seed)):
@@ -114,7 +116,8 @@ def transfer(args: argparse.Namespace) -> dict[str, Any]:
             "geometry": args.geometry, "geometry_key": SIM2SIM_KEY, "seed": args.seed, "episodes": args.episodes,
             "lidar": {"layout": "full", "rays": 360, "noise_m": args.lidar_noise, "sees_robots": True,
                       "beam_dropout": args.beam_dropout},
-            "followers": args.followers, "follower_delay_steps": cfg.delay, "shield": args.shield,
+            "followers": args.followers, "follower_delay_steps": cfg.delay, "follower_law": args.follower_law,
+            "shield": args.shield,
             "shield_config": dataclasses.asdict(robot_shield(RobotClass.preset(args.dynamics))) if args.shield else None,
             "jax_world": None if jax_world is None else {"dynamics": args.dynamics, "lidar_noise_m": args.lidar_noise},
             "video": None if args.video is None else {"file": _shown(args.video), "drawn_by": backend},

@@ -64,13 +64,15 @@ def tables(results: Path) -> str:
             phys, rules, contacts = m if m is not None else ("–", "–", "–")
             rows.append(f"| `{variant}` ({len(names)} in MuJoCo) | {d} | {j.get('hard', '–')} | "
                         f"{j.get('generalization', '–')} | {phys} | {rules} | {contacts} |")
-    shield = ["| policy | LiDAR | shield | physical | training rules | episodes with a contact |", "|---|---|---|---|---|---|"]
+    shield = ["| policy | follower law | LiDAR | shield | physical | training rules | episodes with a contact |",
+              "|---|---|---|---|---|---|---|"]
     for variant, names in MUJOCO_POLICIES.items():
-        for lidar, base in (("σ 0.01 m", "sluggish"), ("σ 0.05 m, 20% of rays dropped", "sluggish_faults")):
+        for law, lidar, base in (("PD", "σ 0.01 m", "sluggish"), ("PD", "σ 0.05 m, 20% of rays dropped", "sluggish_faults"),
+                                 ("path", "σ 0.01 m", "sluggish_path")):
             for on in (False, True):
                 m = mujoco_cell(results, names, base + ("_shield" if on else ""))
                 if m is not None:
-                    shield.append(f"| `{variant}` | {lidar} | {'on' if on else 'off'} | {m[0]} | {m[1]} | {m[2]} |")
+                    shield.append(f"| `{variant}` | {law} | {lidar} | {'on' if on else 'off'} | {m[0]} | {m[1]} | {m[2]} |")
     return "\n".join(rows) + "\n\nUnder `sluggish` dynamics in MuJoCo:\n\n" + "\n".join(shield) + "\n"
 
 

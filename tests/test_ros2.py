@@ -211,11 +211,11 @@ def test_velocity_policy_reads_the_odometry_twist(ros, tmp_path):
     """A policy trained with velocity_obs gets odometry's (v, ω) in its frame; a stale twist stops it."""
     import jax
     import jax.numpy as jnp
+    from lfjax_runtime.observation import HEAD_DIM
 
     from lfjax.agent.networks import QNetwork
     from lfjax.env.env import EnvConfig
     from lfjax.policy import save_policy
-    from lfjax_runtime.observation import HEAD_DIM
 
     cfg = EnvConfig(velocity_obs=True)
     net = QNetwork(hidden=16, num_layers=1, head_hidden=8)
@@ -478,6 +478,28 @@ def test_follower_law_matches_lfjax():
         assert abs(gv - float(wv)) < 1e-4 and abs(gw - float(ww)) < 1e-4
         prev = got
     assert fol.HEADING_DEADBAND == 1e-4
+
+
+def test_path_follower_law_matches_lfjax():
+    """The path-following law's geometry is lfjax's `leader` topology's: the same point along a polyline, the
+    same breadcrumb spacing; on a straight path its target is the paper law's."""
+    jnp = pytest.importorskip("jax.numpy")
+    from lfjax_runtime import follower as rt_fol
+
+    from lfjax.env import env as lf_env
+    from lfjax.env import follower as fol
+
+    assert rt_fol.TRAIL_SPACING == lf_env.TRAIL_SPACING
+    assert rt_fol.PathFollowerLaw().crumbs == lf_env.EnvConfig(follower_topology="leader").trail_length
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        pts = np.cumsum(rng.uniform(-0.4, 0.4, (rng.integers(2, 7), 2)), 0)
+        s = float(rng.uniform(-0.2, 3.0))
+        want = np.asarray(fol.point_along_path(jnp.asarray(pts, jnp.float32), s), np.float64)
+        assert np.allclose(rt_fol.point_along_path(pts.tolist(), s), want, atol=1e-5), (pts, s)
+    straight, paper = rt_fol.PathFollowerLaw(), rt_fol.FollowerLaw()
+    leader, follower = (2.0, 1.0, 0.0), (1.1, 1.0, 0.0)  # the follower d_des behind, as at reset
+    assert straight.step(follower, leader) == paper.step(follower, leader)
 
 
 def feed_follower(node: Any, own: tuple, leader_pose: tuple, t: float | None = None, scan: LaserScan | None = None):

@@ -19,7 +19,16 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from lfjax_runtime import FollowerLaw, LaserScan, LeaderPolicy, Mission, SafetyShield, ShieldConfig, relative_pose
+from lfjax_runtime import (
+    FollowerLaw,
+    LaserScan,
+    LeaderPolicy,
+    Mission,
+    PathFollowerLaw,
+    SafetyShield,
+    ShieldConfig,
+    relative_pose,
+)
 from lfjax_runtime.observation import clearance
 
 from lfjax.env import geometry as geo
@@ -28,6 +37,7 @@ from lfjax.sim.model import RobotClass
 from lfjax.sim.mujoco_world import SUBSTEPS, MujocoWorld
 from lfjax.sim.start import start_poses
 
+FOLLOWER_LAWS = {"pd": FollowerLaw, "path": PathFollowerLaw}  # path: on the leader's received path (world.md §17)
 BODY_RADIUS = 0.25  # m, world.md §3
 GOAL_RADIUS = 0.30  # m, world.md §9
 CONTACT_LABELS = {"leader_wall": "collision_leader", "follower_wall": "collision_follower",
@@ -50,6 +60,7 @@ class EpisodeConfig:
     delay: int = 4  # control steps between a pose being sent and used (world.md §6: 4, fixed, lossless)
     max_steps: int = 500
     shield: bool = False  # pass the leader's command through lfjax_runtime.SafetyShield
+    follower_law: str = "pd"  # "pd": the paper's law (FollowerLaw); "path": the same on the leader's path
 
 
 @dataclasses.dataclass
@@ -96,8 +107,10 @@ def first_label(labels: set[str]) -> str | None:
 class Followers:
     """The followers' PD laws and their channel: follower i chases robot i − 1's pose sent `delay` steps ago."""
 
-    def __init__(self, num_followers: int, delay: int):
-        self.laws = [FollowerLaw() for _ in range(num_followers)]
+    def __init__(self, num_followers: int, delay: int, law: str = "pd"):
+        if law not in FOLLOWER_LAWS:
+            raise ValueError(f"follower_law must be one of {sorted(FOLLOWER_LAWS)}, got {law!r}")
+        self.laws = [FOLLOWER_LAWS[law]() for _ in range(num_followers)]
         self.delay = delay
         self.sent: list[np.ndarray] = []  # the robots' poses of s_0, s_1, … → each [N + 1, 3]
 
@@ -191,7 +204,7 @@ def run_episode(policy: LeaderPolicy, params: geo.EnvParams, cfg: EpisodeConfig 
     world.set_poses(start_poses(params, cfg.num_followers))
     mission, d_coll = mission_of(params), float(np.asarray(params.d_coll))
     policy.reset()
-    followers = Followers(cfg.num_followers, cfg.delay)
+    followers = Followers(cfg.num_followers, cfg.delay, cfg.follower_law)
     shield = SafetyShield(robot_shield(world.robot)) if cfg.shield else None
     if shield is not None:
         shield.reset()

@@ -10,12 +10,12 @@
     v_f, omega_f = FollowerLaw().step(follower_pose, received_leader_pose)
 """
 
-from lfjax_runtime.follower import FollowerLaw
+from lfjax_runtime.follower import FollowerLaw, PathFollowerLaw
 from lfjax_runtime.network import q_values
 from lfjax_runtime.observation import Mission, ObservationConfig, relative_pose, resample_scan
 from lfjax_runtime.policy import LaserScan, LeaderPolicy
 from lfjax_runtime.shield import SafetyShield, ShieldConfig, ShieldDecision
 
-__all__ = ["FollowerLaw", "LaserScan", "LeaderPolicy", "Mission", "ObservationConfig", "SafetyShield", "ShieldConfig",
-           "ShieldDecision", "q_values", "relative_pose", "resample_scan"]
+__all__ = ["FollowerLaw", "LaserScan", "LeaderPolicy", "Mission", "ObservationConfig", "PathFollowerLaw", "SafetyShield",
+           "ShieldConfig", "ShieldDecision", "q_values", "relative_pose", "resample_scan"]
 __version__ = "0.1.0"

@@ -89,3 +89,62 @@ class FollowerLaw:
                               self.omega_max)
         self.prev_errors = self.last_errors = errors
         return v, omega
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The same law on the leader's path (lfjax's `leader` topology, docs/world.md §17)
+
+TRAIL_SPACING = 0.25  # × d_des between breadcrumbs, as lfjax.env.env.TRAIL_SPACING
+
+
+def point_along_path(points: Sequence[Sequence[float]], s: float) -> tuple[float, float]:
+    """The point at arc length s along the polyline points [M, 2] from points[0]; past its end, on the straight
+    extension of the last segment (lfjax's `follower.point_along_path`)."""
+    if s <= 0:
+        return float(points[0][0]), float(points[0][1])
+    start = 0.0
+    for k in range(len(points) - 1):
+        (ax, ay), (bx, by) = points[k][:2], points[k + 1][:2]
+        length = math.hypot(bx - ax, by - ay)
+        last = k == len(points) - 2
+        if start <= s < start + length or last:
+            frac = (s - start) / length if length > 0 else 0.0
+            frac = max(frac, 0.0) if last else clip(frac, 0.0, 1.0)
+            return ax + frac * (bx - ax), ay + frac * (by - ay)
+        start += length
+    return float(points[-1][0]), float(points[-1][1])
+
+
+@dataclasses.dataclass
+class PathFollowerLaw(FollowerLaw):
+    """Eq. 4 on the point d_des back along the leader's received path instead of d_des behind its heading: the
+    received leader positions are kept as breadcrumbs every TRAIL_SPACING·d_des (newest first), as lfjax's
+    `leader` topology does for one follower. It does not cut the leader's corners, which matters on a sluggish
+    robot (docs/deploying.md). The trail starts on the line from the first received pose through the follower."""
+
+    crumbs: int = 6  # breadcrumbs kept: enough for d_des of path (lfjax: ⌈1 / TRAIL_SPACING⌉ + 2)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.trail: list[tuple[float, float]] | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self.trail = None
+
+    def step(self, follower_pose: Sequence[float], leader_pose: Sequence[float]) -> tuple[float, float]:
+        """One control step from the follower's pose and the leader pose it received → (v, ω)."""
+        spacing = TRAIL_SPACING * self.d_des
+        head = (float(leader_pose[0]), float(leader_pose[1]))
+        if self.trail is None:  # crumbs along the start chain, leader → follower and on along that line
+            chain = [head, (float(follower_pose[0]), float(follower_pose[1]))]
+            self.trail = [point_along_path(chain, spacing * k) for k in range(1, self.crumbs + 1)]
+        elif math.hypot(head[0] - self.trail[0][0], head[1] - self.trail[0][1]) >= spacing:
+            self.trail = [head] + self.trail[:-1]
+        target = point_along_path([head] + self.trail, self.d_des)
+        errors = point_errors(follower_pose, target)
+        prev = errors if self.prev_errors is None else self.prev_errors
+        v, omega = pd_command(errors, prev, self.dt, self.k_vp, self.k_vd, self.k_wp, self.k_wd, self.v_max,
+                              self.omega_max)
+        self.prev_errors = self.last_errors = errors
+        return v, omega
