@@ -8,6 +8,7 @@ import yaml
 from lfjax.config import TrainConfig, config_diff, from_dict, load_config, to_dict
 from lfjax.experiment import parse_seeds
 
+DYNAMICS_FIELDS = ("enabled", "accel_min", "accel_max", "alpha_min", "alpha_max", "lag_max", "tau_min", "tau_max")
 VARIANTS = ["full", "no_dueling", "no_per", "no_stacking", "no_golden_ratio", "no_layernorm", "no_curriculum",
             "full_goal_target", "vanilla_dqn"]
 
@@ -49,8 +50,8 @@ def test_pqn_ablations_differ_from_pqn_only_where_named():
               "pqn_uniform_actions": {"env.action_table"}, "pqn_plain_head": {"agent.dueling"},
               "pqn_no_layernorm": {"agent.layer_norm"},
               "pqn_curriculum": {"curriculum.enabled", "curriculum.phase1_end", "curriculum.phase2_end"},
-              "pqn_dynamics": {"env.velocity_obs", "pqn.total_env_steps"} | {f"env.dynamics.{k}" for k in ("enabled", "accel_min", "accel_max", "alpha_min",
-                                                              "alpha_max", "lag_max", "tau_min", "tau_max")}}
+              "pqn_dynamics": {"env.velocity_obs", "pqn.total_env_steps"}
+              | {f"env.dynamics.{k}" for k in DYNAMICS_FIELDS}}
     for name, fields in expect.items():
         diff = config_diff(pqn, to_dict(load_config(f"configs/{name}.yaml")))
         assert {d.split(":")[0] for d in diff} - {"name"} == fields, name
