@@ -1,0 +1,158 @@
+"""The program's bits as hashes: for a refactor that must change nothing, run this before and after and compare.
+
+    python scripts/fingerprint.py --out runs/fingerprint_before.json
+    ... refactor ...
+    python scripts/fingerprint.py --compare runs/fingerprint_before.json
+
+What it hashes (SHA-256 over every leaf), each on tiny settings so the whole takes a few minutes on 2 cores:
+- `train/<case>`: the whole carry (parameters, optimiser, replay, env state, key, counters) and the chunk
+  metrics after two chunks of each learner on configs that switch on each part of the world: the DQN with
+  PER, n-step and hard targets; PQN with the curriculum, the fault model, robot dynamics, a 3-robot platoon
+  over a randomised lossy channel;
+- `env/<case>`: every `EnvState` leaf over 200 steps of a fixed action sequence for the env configs above
+  and the predecessor / leader topologies, the goal-only target and body collisions;
+- `evaluate/<case>`: `lfjax.evaluate`'s metrics for a policy from the PQN carry, nominal, with faults and
+  with dynamics, on Hard and on fresh geometries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import lfjax
+from lfjax.config import load_config
+from lfjax.env import geometry as geo
+from lfjax.env.env import EnvConfig, LeaderFollowerEnv
+from lfjax.learner import make_learner
+from lfjax.policy import Policy
+
+TINY_PQN = {"num_envs": 16, "chunk_steps": 64, "agent": {"hidden": 32, "head_hidden": 16},
+            "pqn": {"rollout_steps": 32, "minibatches": 4, "total_env_steps": 100_000}}
+TRAIN_CASES = {
+    "dqn_smoke": ("smoke", {}),
+    "dqn_nstep_uniform_hard": ("smoke", {"replay": {"n_step": 3, "prioritized": False},
+                                         "agent": {"target_update": "hard", "hard_update_every": 20}}),
+    "pqn": ("pqn", TINY_PQN),
+    "pqn_curriculum": ("pqn_curriculum", {**TINY_PQN, "curriculum": {"phase1_end": 5, "phase2_end": 10}}),
+    "pqn_faults": ("pqn_faults", TINY_PQN),
+    "pqn_dynamics": ("pqn_dynamics", TINY_PQN),
+    "pqn_platoon": ("pqn_platoon", TINY_PQN),
+}
+ENV_CASES = {
+    "default": {},
+    "goal_body": {"target_mode": "goal", "collision_mode": "body"},
+    "faults": {"faults": {"enabled": True, "randomise": True, "lidar_noise": 0.05, "beam_dropout": 0.2,
+                          "dropout_zero": 0.5, "scan_offset": 0.1, "v_noise": 0.05, "omega_noise": 0.2,
+                          "slip": 0.3, "latency": 2, "odom_drift": 0.005}},
+    "dynamics": {"velocity_obs": True, "dynamics": {"enabled": True, "accel_min": 0.25, "accel_max": 20.0,
+                                                    "alpha_min": 0.8, "alpha_max": 50.0, "lag_max": 0.15,
+                                                    "tau_max": 0.1}},
+    "predecessor4": {"num_followers": 4},
+    "leader3_platoon": {"num_followers": 3, "follower_topology": "leader", "success_mode": "platoon",
+                        "follower_obs": "first_and_last"},
+}
+STEPS = 200
+
+
+def tree_hash(tree) -> str:
+    h = hashlib.sha256()
+    for leaf in jax.tree_util.tree_leaves(jax.device_get(tree)):
+        h.update(np.ascontiguousarray(leaf).tobytes())
+    return h.hexdigest()
+
+
+def env_config(over: dict) -> EnvConfig:
+    return load_config("paper", {"env": over}).env
+
+
+def train_cases() -> tuple[dict[str, str], dict]:
+    out, carries = {}, {}
+    for name, (config, over) in TRAIN_CASES.items():
+        learner = make_learner(load_config(config, over))
+        chunk = jax.jit(learner.chunk)
+        carry = learner.init(jax.random.PRNGKey(7))
+        metrics = []
+        for _ in range(2):
+            carry, m = chunk(carry)
+            metrics.append(m)
+        out[f"train/{name}"] = tree_hash((carry, metrics))
+        carries[name] = (learner, carry)
+        print(f"train/{name}", out[f"train/{name}"][:16], flush=True)
+    return out, carries
+
+
+def env_cases() -> dict[str, str]:
+    out = {}
+    rng = np.random.default_rng(5)
+    actions = jnp.asarray(np.repeat(rng.integers(0, 40, STEPS // 4), 4), jnp.int32)  # [STEPS]
+    for name, over in ENV_CASES.items():
+        env = LeaderFollowerEnv(env_config(over))
+        for geometry in ("hard", "generalization"):
+            key = jax.random.PRNGKey(11)
+            params = geo.as_distribution(geometry).sample(key)
+            if env.config.num_followers > 1:  # a lossy channel with a varying delay
+                params = params.replace(packet_loss=jnp.float32(0.3), delay_min=jnp.int32(1))
+
+            def run(params, key):
+                s0 = env.reset(key, params)
+
+                def one(s, x):
+                    t, a = x
+                    s = env.step(jax.random.fold_in(key, t), s, a, params)
+                    return s, s
+
+                _, states = jax.lax.scan(one, s0, (jnp.arange(STEPS), actions))
+                return s0, states
+
+            out[f"env/{name}/{geometry}"] = tree_hash(jax.jit(run)(params, key))
+            print(f"env/{name}/{geometry}", out[f"env/{name}/{geometry}"][:16], flush=True)
+    return out
+
+
+def evaluate_cases(carries: dict) -> dict[str, str]:
+    out = {}
+    learner, carry = carries["pqn"]
+    cfg = learner.config
+    policy = Policy(carry.train.params, learner.network, cfg.frame_stack, cfg.env)
+    settings = {"nominal": {}, "faults": {"faults": {"lidar_noise": 0.05, "beam_dropout": 0.2, "latency": 1}},
+                "sluggish": {"dynamics": "sluggish"}}
+    for name, kw in settings.items():
+        for geometry in ("hard", "generalization"):
+            m = lfjax.evaluate(policy, geometry, num_episodes=16, key=jax.random.PRNGKey(3), **kw)
+            text = json.dumps(m, sort_keys=True, default=lambda x: np.asarray(x).tolist())
+            out[f"evaluate/{name}/{geometry}"] = hashlib.sha256(text.encode()).hexdigest()
+            print(f"evaluate/{name}/{geometry}", out[f"evaluate/{name}/{geometry}"][:16], flush=True)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, help="write the hashes here (JSON)")
+    ap.add_argument("--compare", type=Path, help="compare with an earlier file; exit 1 on any difference")
+    args = ap.parse_args(argv)
+    hashes, carries = train_cases()
+    hashes.update(env_cases())
+    hashes.update(evaluate_cases(carries))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(hashes, indent=1) + "\n")
+    if args.compare:
+        before = json.loads(args.compare.read_text())
+        diff = sorted(k for k in before.keys() | hashes.keys() if before.get(k) != hashes.get(k))
+        for k in diff:
+            print(f"DIFFERENT {k}: {before.get(k, '-')[:16]} -> {hashes.get(k, '-')[:16]}")
+        print(f"{len(hashes) - len(diff)} of {len(before.keys() | hashes.keys())} hashes identical")
+        return 1 if diff else 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
