@@ -1,3 +1,5 @@
 # Full architecture = the paper protocol.
 inherit: paper.yaml
 name: full
+label: full
+group: paper protocol

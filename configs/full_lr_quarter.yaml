@@ -4,6 +4,8 @@
 # episodes' snapshots, not only the final policy.
 inherit: paper.yaml
 name: full_lr_quarter
+label: full_lr_quarter (diagnostic)
+group: paper protocol
 snapshot_every: 10
 agent:
   lr: 1.25e-4

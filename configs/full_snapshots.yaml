@@ -4,4 +4,6 @@
 # trained on another machine, so this is a second 5-seed measurement of Full, not the same bits.
 inherit: full.yaml
 name: full_snapshots
+label: full_snapshots
+group: paper protocol
 snapshot_every: 10

@@ -1,5 +1,7 @@
 # No Dueling: plain Q head (Double-Q, PER, stacking, golden ratio kept).
 inherit: paper.yaml
 name: no_dueling
+label: no_dueling
+group: paper protocol
 agent:
   dueling: false

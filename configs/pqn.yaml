@@ -1,10 +1,12 @@
-# The fast solver: parallel Q(λ) (PQN, lfjax/agent/pqn.py) with the paper's observation, 3-frame
+# The fast solver: parallel Q(λ) (PQN, lfjax/learners/pqn.py) with the paper's observation, 3-frame
 # stack, 40 golden-ratio actions and 3 × 256 dueling LayerNorm network, trained from scratch on the
 # full-strength randomised geometry (no curriculum: every episode gap 2.0, door 1.0, d_coll 0.50, a fresh
 # randomised layout). 256 envs × 32-step rollouts, λ = 0.9, γ = 0.99, 2 epochs × 8 minibatches of 1,024,
 # RAdam 3e-4 decayed linearly to 0, ε 1 → 0.05 over the first 30% of the budget. No replay, no target network.
 inherit: paper.yaml
 name: pqn
+label: pqn (PQN)
+group: PQN
 algorithm: pqn
 num_envs: 256
 chunk_steps: 320  # 10 rollouts per compiled chunk

@@ -3,6 +3,8 @@
 # ≈ 14k episodes (seed 0 of configs/pqn.yaml: 13,999), so the boundaries keep those fractions: 3,500 / 10,500.
 inherit: pqn.yaml
 name: pqn_curriculum
+label: pqn_curriculum (PQN)
+group: PQN
 curriculum:
   enabled: true
   phase1_end: 3500

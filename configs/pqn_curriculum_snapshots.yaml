@@ -4,4 +4,6 @@
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_curriculum.yaml
 name: pqn_curriculum_snapshots
+label: pqn_curriculum_snapshots (PQN)
+group: PQN
 snapshot_every: 2

@@ -4,6 +4,8 @@
 # the robustness grid (scripts/robustness.py) so that the grid's upper levels stay out of distribution.
 inherit: pqn.yaml
 name: pqn_faults
+label: pqn_faults (ours)
+group: ours
 env:
   faults:
     enabled: true

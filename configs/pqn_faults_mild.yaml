@@ -7,6 +7,8 @@
 # shrinks the odometry drift.
 inherit: pqn.yaml
 name: pqn_faults_mild
+label: pqn_faults_mild (ours)
+group: ours
 env:
   faults:
     enabled: true

@@ -6,5 +6,7 @@
 # `curriculum.fault_ramp_episodes`, world.md §16).
 inherit: pqn_faults.yaml
 name: pqn_faults_ramp
+label: pqn_faults_ramp (ours)
+group: ours
 curriculum:
   fault_ramp_episodes: 6000

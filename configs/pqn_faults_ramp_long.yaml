@@ -5,6 +5,8 @@
 # the learning rate decays over 6M env steps instead of 3M.
 inherit: pqn_faults_ramp.yaml
 name: pqn_faults_ramp_long
+label: pqn_faults_ramp_long (ours)
+group: ours
 curriculum:
   fault_ramp_episodes: 12000
 pqn:

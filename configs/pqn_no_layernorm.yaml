@@ -2,5 +2,7 @@
 # network; its paper credits LayerNorm with keeping the bootstrapped targets stable.
 inherit: pqn.yaml
 name: pqn_no_layernorm
+label: pqn_no_layernorm (PQN)
+group: PQN
 agent:
   layer_norm: false

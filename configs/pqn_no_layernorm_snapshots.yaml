@@ -4,4 +4,6 @@
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_no_layernorm.yaml
 name: pqn_no_layernorm_snapshots
+label: pqn_no_layernorm_snapshots (PQN)
+group: PQN
 snapshot_every: 2

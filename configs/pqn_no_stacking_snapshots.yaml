@@ -4,4 +4,6 @@
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_no_stacking.yaml
 name: pqn_no_stacking_snapshots
+label: pqn_no_stacking_snapshots (PQN)
+group: PQN
 snapshot_every: 2

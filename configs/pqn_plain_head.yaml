@@ -1,5 +1,7 @@
 # The paper's No Dueling ablation under PQN: configs/pqn.yaml with a plain Q head.
 inherit: pqn.yaml
 name: pqn_plain_head
+label: pqn_plain_head (PQN)
+group: PQN
 agent:
   dueling: false

@@ -4,4 +4,6 @@
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_plain_head.yaml
 name: pqn_plain_head_snapshots
+label: pqn_plain_head_snapshots (PQN)
+group: PQN
 snapshot_every: 2

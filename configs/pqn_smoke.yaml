@@ -5,6 +5,8 @@
 # before, they passed 0, 100 and 7 (and 100, 79 and 100 before the fix): 0.8M sat on the edge either way.
 inherit: pqn.yaml
 name: pqn_smoke
+label: pqn_smoke (ours)
+group: ours
 checkpoint_every: 1
 curriculum:
   enabled: false  # every episode: the widths below, randomised at final_strength

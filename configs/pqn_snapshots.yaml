@@ -2,4 +2,6 @@
 # curve (scripts/time_to_solve.py). Training is the same program: the same bits as configs/pqn.yaml.
 inherit: pqn.yaml
 name: pqn_snapshots
+label: pqn_snapshots (PQN)
+group: PQN
 snapshot_every: 2

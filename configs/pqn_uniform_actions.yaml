@@ -2,5 +2,7 @@
 # (v, ω) action table instead of the golden-ratio one.
 inherit: pqn.yaml
 name: pqn_uniform_actions
+label: pqn_uniform_actions (PQN)
+group: PQN
 env:
   action_table: uniform

@@ -4,4 +4,6 @@
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_uniform_actions.yaml
 name: pqn_uniform_actions_snapshots
+label: pqn_uniform_actions_snapshots (PQN)
+group: PQN
 snapshot_every: 2

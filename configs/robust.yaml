@@ -9,6 +9,8 @@
 # - 20k episodes, ε decayed over the first 2k.
 inherit: paper.yaml
 name: robust
+label: robust (ours)
+group: ours
 episodes: 20000
 curriculum:
   enabled: false

@@ -8,5 +8,7 @@
 # per-parameter scaling with the global-norm clip keeps the step size in check. Nothing else changes.
 inherit: robust.yaml
 name: robust_huber
+label: robust_huber (ours)
+group: ours
 agent:
   huber_delta: 100.0

@@ -7,5 +7,7 @@
 # 20k episodes leave room for a 5× slower learner.
 inherit: robust_select.yaml
 name: robust_lr
+label: robust_lr (ours)
+group: ours
 agent:
   lr: 1.0e-4

@@ -5,4 +5,6 @@
 # episodes each, the validation key, never the test key) into its own variant folder.
 inherit: robust_huber.yaml
 name: robust_select
+label: robust_select (ours)
+group: ours
 snapshot_every: 5

@@ -2,6 +2,8 @@
 # every 1,000 updates, same actions, same curriculum.
 inherit: paper.yaml
 name: vanilla_dqn
+label: vanilla_dqn
+group: paper protocol
 frame_stack: 1
 agent:
   dueling: false

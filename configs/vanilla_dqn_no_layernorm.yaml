@@ -2,5 +2,7 @@
 # whether our vanilla DQN's LayerNorm trunk is why it beats the paper's vanilla DQN (68% Easy, ≈34% global).
 inherit: vanilla_dqn.yaml
 name: vanilla_dqn_no_layernorm
+label: vanilla_dqn_no_layernorm (diagnostic)
+group: paper protocol
 agent:
   layer_norm: false

@@ -16,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-GEOMETRIES = ("easy", "medium", "hard", "generalization")
+from lfjax.env import geometry as geo
+
+GEOMETRIES = geo.GEOMETRIES
 RATE_KEYS = ("success_rate", "collision_rate", "timeout_rate", "collision_leader_rate", "collision_follower_rate",
              "collision_robots_rate", "time_to_goal_mean", "final_distance_mean")
 PAPER_FILE = Path(__file__).parent / "data" / "paper_table2.json"
@@ -121,7 +123,7 @@ def snapshot_aggregate(snapshots_eval: dict, final_per_seed: dict[str, dict] | N
     seeds = snapshots_eval["seeds"]
     out = {"last_episodes": snapshots_eval["last_episodes"], "episodes_per_snapshot": snapshots_eval["episodes"],
            "snapshots_per_seed": {s: len(d["snapshots"]) for s, d in seeds.items()}}
-    for g in ("hard", "generalization"):
+    for g in geo.SOLVED_GEOMETRIES:
         means = [d[f"{g}_mean"] for d in seeds.values()]  # [seeds]
         iqm, iqm_ci95 = iqm_ci(np.array(means))
         out[g] = {"seeds": len(means), "success_rate": float(np.mean(means)),
@@ -131,7 +133,7 @@ def snapshot_aggregate(snapshots_eval: dict, final_per_seed: dict[str, dict] | N
         final = aggregate({s: final_per_seed[s] for s in seeds})
         out["final_same_seeds"] = {g: {k: final[g][k] for k in ("seeds", "success_rate", "success_rate_ci95_seeds",
                                                                  "success_rate_iqm", "success_rate_iqm_ci95")}
-                                   for g in ("hard", "generalization")}
+                                   for g in geo.SOLVED_GEOMETRIES}
     return out
 
 

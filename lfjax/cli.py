@@ -23,7 +23,9 @@ import time
 from pathlib import Path
 
 DEFAULT_CONFIG = "pqn"
-EVAL_GEOMETRIES = ("hard", "generalization")  # what `train` reports at the end
+# Copies of lfjax.env.geometry's SOLVED_GEOMETRIES (what `train` reports at the end) and GEOMETRIES, so that
+# `lfjax --help` answers without importing jax; tests/test_cli.py keeps them equal.
+EVAL_GEOMETRIES = ("hard", "generalization")
 GEOMETRIES = ("easy", "medium", "hard", "generalization")
 CONTROLLERS = ("waypoint", "apf", "random")
 DYNAMICS = ("ideal", "pioneer", "sluggish")  # lfjax.env.dynamics.PRESETS (tests/test_dynamics.py keeps them equal)
@@ -45,6 +47,9 @@ def train_parser(prog: str = "lfjax train") -> argparse.ArgumentParser:
     ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                     help="override a config field, typed by its dataclass (repeatable): --set pqn.lr=3e-4")
     ap.add_argument("--episodes", type=int, default=None, help="the DQN's episode budget per seed (PQN: pqn.total_env_steps)")
+    ap.add_argument("--snapshot-every", type=int, default=None, metavar="K",
+                    help="save a policy snapshot every K chunks (seed<k>/snapshots/), for validation curves; "
+                         "training is the same program, the same bits")
     ap.add_argument("--out", default=None, help="output folder (default: $LFJAX_RUNS/<config name>, $LFJAX_RUNS=./runs)")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out from its latest checkpoint")
     ap.add_argument("--print-config", action="store_true", help="print the resolved config as YAML and exit")
@@ -57,13 +62,16 @@ def train_parser(prog: str = "lfjax train") -> argparse.ArgumentParser:
 
 def resolve_train_config(args: argparse.Namespace):
     """The validated TrainConfig of `train`'s flags (config, --set, --episodes), refusing a flag the learner ignores."""
-    from lfjax.config import check_overrides_used, load_config, parse_overrides
+    from lfjax.config import load_config
+    from lfjax.overrides import check_overrides_used, parse_overrides
 
     overrides, flags = parse_overrides(args.set), {}
     if args.episodes is not None:
         if args.episodes <= 0:
             raise ValueError(f"--episodes must be an int in [1, inf), got {args.episodes}")
         overrides["episodes"], flags["episodes"] = args.episodes, "--episodes"
+    if args.snapshot_every is not None:  # its range is checked with the config (snapshot_every ≥ 0)
+        overrides["snapshot_every"], flags["snapshot_every"] = args.snapshot_every, "--snapshot-every"
     config = load_config(args.config, overrides)
     check_overrides_used(config, overrides, flags)
     return config

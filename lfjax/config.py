@@ -17,8 +17,8 @@ from typing import Any
 
 import yaml
 
+from lfjax.env.config import EnvConfig
 from lfjax.env.curriculum import CurriculumConfig
-from lfjax.env.env import EnvConfig
 from lfjax.env.geometry import ChannelDistribution
 from lfjax.env.reward import RewardConfig
 
@@ -62,7 +62,7 @@ class ExplorationConfig:
 
 @dataclasses.dataclass(frozen=True)
 class PQNConfig:
-    """The parallel Q(λ) learner (`algorithm: pqn`, `lfjax.agent.pqn`): ε-greedy rollouts of `rollout_steps`
+    """The parallel Q(λ) learner (`algorithm: pqn`, `lfjax.learners.pqn`): ε-greedy rollouts of `rollout_steps`
     vector steps over `num_envs` envs, Q(λ) returns, then `epochs` passes of `minibatches` minibatches. No
     replay buffer, no target network. The network and γ come from `agent`."""
 
@@ -78,9 +78,6 @@ class PQNConfig:
     eps_start: float = 1.0  # ε-greedy exploration: eps_start → eps_end linearly over
     eps_end: float = 0.05
     eps_decay_fraction: float = 0.3  # this fraction of total_env_steps, then eps_end
-
-
-ALGORITHMS = ("dqn", "pqn")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -102,7 +99,7 @@ class ChannelConfig:
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
-    algorithm: str = "dqn"  # "dqn": lfjax.train (the paper's learner); "pqn": lfjax.agent.pqn
+    algorithm: str = "dqn"  # a name in lfjax.learners.REGISTRY: "dqn" (the paper's learner), "pqn"
     pqn: PQNConfig = dataclasses.field(default_factory=PQNConfig)  # used when algorithm is "pqn"
     env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
     curriculum: CurriculumConfig = dataclasses.field(default_factory=CurriculumConfig)
@@ -118,6 +115,8 @@ class TrainConfig:
     checkpoint_every: int = 10  # chunks between checkpoints
     snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
     success_window: int = 100  # episodes in the running success rate
+    label: str = ""  # the variant's row label in results tables and figures; empty: its `name`
+    group: str = ""  # the results group it is reported in ("paper protocol", "PQN", "ours"); empty: none
 
     def __post_init__(self) -> None:
         validate(self)
@@ -180,8 +179,10 @@ def validate(cfg: TrainConfig) -> None:
     if e.eps_end > e.eps_start:
         _fail("exploration.eps_end", f"≤ exploration.eps_start = {e.eps_start} (the schedule decays)", e.eps_end)
     _int("exploration.eps_decay_episodes", e.eps_decay_episodes, 1)
-    if cfg.algorithm not in ALGORITHMS:
-        _fail("algorithm", f"one of {list(ALGORITHMS)}", cfg.algorithm)
+    from lfjax.learners import REGISTRY  # here: the learners import this module
+
+    if cfg.algorithm not in REGISTRY:
+        _fail("algorithm", f"one of {sorted(REGISTRY)}", cfg.algorithm)
     _validate_pqn(cfg)
     if not isinstance(cfg.channel.randomise, bool):
         _fail("channel.randomise", "a bool", cfg.channel.randomise)
@@ -190,6 +191,10 @@ def validate(cfg: TrainConfig) -> None:
         ChannelDistribution.make(tuple(c.delay_min), tuple(c.delay_max), tuple(c.packet_loss), cfg.env.tau_delay)
     except (ValueError, TypeError) as err:
         raise ValueError(f"channel: {err}") from None
+    if not isinstance(cfg.label, str):
+        _fail("label", "a str", cfg.label)
+    if not isinstance(cfg.group, str):
+        _fail("group", "a str", cfg.group)
 
 
 def _validate_pqn(cfg: TrainConfig) -> None:
@@ -314,7 +319,7 @@ def load_config(path: str | Path, overrides: dict | None = None) -> TrainConfig:
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Names of shipped configs, and typed `key.path=value` overrides
+# Names of shipped configs (typed `key.path=value` overrides: `lfjax.overrides`)
 
 
 def config_dirs() -> list[Path]:
@@ -343,81 +348,6 @@ def resolve_config(name: str | Path) -> Path:
                      f"{', '.join(available_configs())}")
 
 
-def _field_type(names: list[str]) -> Any:
-    """The type of the TrainConfig field at a dotted path (a clear error for a wrong name)."""
-    cls: Any = TrainConfig
-    for i, n in enumerate(names):
-        fields = {f.name for f in dataclasses.fields(cls)}
-        if n not in fields:
-            where = ".".join(names[:i])
-            raise ValueError(f"unknown config key {'.'.join(names[: i + 1])!r}; allowed"
-                             f"{' under ' + where if where else ''}: {sorted(fields)}")
-        cls = typing.get_type_hints(cls)[n]
-        if i < len(names) - 1 and not dataclasses.is_dataclass(cls):
-            raise ValueError(f"config key {'.'.join(names[: i + 1])!r} is a value, not a section")
-    return cls
-
-
-def _typed_value(field: str, text: str, t: Any) -> Any:
-    """`text` read as YAML, then as the field's type: `3e-4` a float for a float field, `pqn` a str."""
-    if dataclasses.is_dataclass(t):
-        raise ValueError(f"{field} is a section; set one of its fields ({field}.<name>=value)")
-    if t is str:
-        return text
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ValueError(f"{field}={text!r}: {_yaml_problem(err)}") from None
-    if t is float and isinstance(value, str):
-        return _float_text(field, value)
-    return value
-
-
-def parse_overrides(items: list[str]) -> dict:
-    """`["pqn.lr=3e-4", "seeds..."]`-style `key.path=value` strings → nested overrides, each value typed by the
-    TrainConfig field it names (unknown names fail here, ranges when the config is built)."""
-    out: dict = {}
-    for item in items:
-        path, sep, text = item.partition("=")
-        if not sep or not path.strip():
-            raise ValueError(f"--set takes key.path=value (e.g. pqn.lr=3e-4), got {item!r}")
-        names = path.strip().split(".")
-        value = _typed_value(path.strip(), text.strip(), _field_type(names))
-        d = out
-        for n in names[:-1]:
-            d = d.setdefault(n, {})
-        d[names[-1]] = value
-    return out
-
-
-# Fields each learner does not read, and what to set instead (None: the learner has no such knob).
-IGNORED_BY = {
-    "pqn": {"episodes": "pqn.total_env_steps", "replay": None, "exploration": "pqn.eps_start / pqn.eps_end / "
-            "pqn.eps_decay_fraction", "agent.lr": "pqn.lr", "agent.max_grad_norm": "pqn.max_grad_norm",
-            "agent.double_q": None, "agent.huber_delta": None, "agent.target_update": None, "agent.tau": None,
-            "agent.hard_update_every": None},
-    "dqn": {"pqn": None},
-}
-
-
-def _leaves(d: dict, prefix: str = "") -> list[str]:
-    return [x for k, v in d.items() for x in (_leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [prefix + k])]
-
-
-def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, str] | None = None) -> None:
-    """Refuse an override of a field the config's learner ignores, naming the field to set instead.
-    `flags` maps a dotted field to the command-line flag that set it (for the message)."""
-    ignored = IGNORED_BY.get(config.algorithm, {})
-    for leaf in _leaves(overrides):
-        hit = next((k for k in ignored if leaf == k or leaf.startswith(k + ".")), None)
-        if hit is None:
-            continue
-        what = (flags or {}).get(leaf, leaf)
-        instead = ignored[hit]
-        hint = f"; set {instead} instead" if instead else ""
-        raise ValueError(f"{what} is not used by the {config.algorithm!r} learner ({config.name}){hint}")
-
-
 def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
     """Dotted names of the fields where two config dicts differ."""
     out = []
@@ -432,5 +362,5 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
 
 
 __all__ = ["AgentConfig", "ChannelConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
-           "RewardConfig", "TrainConfig", "available_configs", "check_overrides_used", "config_diff", "from_dict",
-           "load_config", "parse_overrides", "resolve_config", "to_dict"]
+           "RewardConfig", "TrainConfig", "available_configs", "config_diff", "from_dict",
+           "load_config", "resolve_config", "to_dict"]

@@ -23,9 +23,12 @@ import numpy as np
 
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
+from lfjax.env.config import EnvConfig
 from lfjax.env.dynamics import DynamicsConfig, preset
-from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvConfig, LeaderFollowerEnv
-from lfjax.env.faults import FaultConfig, FaultParams, as_fault_params
+from lfjax.env.env import LeaderFollowerEnv
+from lfjax.env.faults import FaultConfig, FaultParams
+from lfjax.env.outcome import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
+from lfjax.env.world import world_distribution
 from lfjax.env.wrappers import FrameStack
 from lfjax.policy import Policy
 
@@ -36,7 +39,7 @@ CLEAN_TEST_KEY = 31_337_2026  # used for nothing but the README's headline rows 
 # SOLVED_EPISODES episodes each, under the evaluation key.
 SOLVED_SUCCESS = 0.99
 SOLVED_EPISODES = 500
-SOLVED_GEOMETRIES = ("hard", "generalization")
+SOLVED_GEOMETRIES = geo.SOLVED_GEOMETRIES
 
 
 def is_solved(success: dict[str, float]) -> bool:
@@ -55,9 +58,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def episode_distribution(params: geo.EnvParams | str) -> geo.GeometryDistribution:
-    """The per-episode geometry distribution of an evaluation setting (a name or a fixed `EnvParams`)."""
-    return geo.as_distribution(params)
+episode_distribution = world_distribution  # an evaluation setting's episodes (`lfjax.env.world`)
 
 
 def _action_table_name(policy: Any) -> str:
@@ -186,13 +187,11 @@ def _setting(policy: Any, params: geo.EnvParams | str, num_episodes: int, key: j
     """Validated (distribution, env config, key) of an evaluation (see `evaluate`)."""
     if not (isinstance(num_episodes, int) and num_episodes >= 1):
         raise ValueError(f"num_episodes must be an int in [1, inf), got {num_episodes!r}")
-    dist = episode_distribution(params)
+    dist = world_distribution(params, faults)  # the levels ride in the traced params: one program for a grid
     if env_config is None:
         env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
     env_config = dataclasses.replace(env_config, faults=FaultConfig(enabled=faults is not None),
                                      dynamics=dynamics_config(dynamics))
-    if faults is not None:  # the levels ride in the traced params: one compiled rollout for a whole grid
-        dist = dist.replace(base=dist.base.replace(faults=as_fault_params(faults)))
     key = jax.random.PRNGKey(EVAL_KEY) if key is None else key
     return dist, env_config, key
 

@@ -1,4 +1,4 @@
-"""The host-side training loop, one for every learner (`lfjax.learner`): compiled chunks of `learner.chunk`,
+"""The host-side training loop, one for every learner (`lfjax.learners`): compiled chunks of `learner.chunk`,
 vmapped over seeds and sharded over the visible devices, with logs, a progress bar, orbax checkpoints of the
 whole carry, resume and signals.
 
@@ -34,7 +34,7 @@ import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
-from lfjax.learner import Learner, make_learner
+from lfjax.learners import Learner, make_learner
 from lfjax.monitor import LOG_FILE, TensorBoardWriter, pack_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import git_commit, host_cpu, stamp
@@ -43,6 +43,9 @@ RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
 CHECKPOINT_DIR = "checkpoints"
 SNAPSHOT_DIR = "snapshots"  # per seed: policy snapshots for validation-based selection
+
+
+REPORTING_FIELDS = ("label", "group")  # TrainConfig fields a resume may see changed
 
 
 class TrainingDiverged(RuntimeError):
@@ -140,7 +143,7 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
             raise ValueError(f"--resume: {str(out_dir)!r} holds no run (no {RUN_FILE})")
         stored = json.loads(run_file.read_text())
         # Parsed first, so a field added to the config since the run started compares at its default.
-        diff = config_diff(to_dict(from_dict(stored["config"])), to_dict(config))
+        diff = _training_diff(to_dict(from_dict(stored["config"])), to_dict(config))
         if diff:
             raise ValueError("--resume: the config differs from the checkpoint's in: " + "; ".join(diff))
         if stored["seeds"] != seeds:
@@ -151,11 +154,16 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
         return
     if run_file.exists():
         stored = json.loads(run_file.read_text())
-        same = not config_diff(stored.get("config", {}), to_dict(config)) and stored.get("seeds") == seeds
+        same = not _training_diff(stored.get("config", {}), to_dict(config)) and stored.get("seeds") == seeds
         what = "this run (use --resume to continue it)" if same else "a different run"
         raise ValueError(f"--out {str(out_dir)!r} already holds {what}")
     if out_dir.exists() and any(out_dir.iterdir()):
         raise ValueError(f"--out {str(out_dir)!r} exists and is not empty")
+
+
+def _training_diff(a: dict, b: dict) -> list[str]:
+    """`config_diff` without the fields that say how a run is reported, not what it trains."""
+    return [d for d in config_diff(a, b) if d.split(":")[0] not in REPORTING_FIELDS]
 
 
 def _log_line(metrics: dict, i: int, chunk: int, elapsed: float) -> str:
@@ -225,6 +233,51 @@ def run_experiment(
 
     out_dir.mkdir(parents=True, exist_ok=True)
     mngr = _checkpoint_manager(out_dir)
+    carry, chunk = _start(out_dir, config, seeds, learner, init, keys, sharding, mngr, resume, command)
+    for s in seeds:
+        (out_dir / f"seed{s}").mkdir(exist_ok=True)
+
+    bar = _progress_bar(learner, config, seeds) if progress else None
+    t0, last_saved, status = time.time(), chunk, "finished"
+    steps_before = int(np.min(np.asarray(carry.env_steps)))
+    with _StopFlag() as stop:
+        while not bool(np.all(np.asarray(carry.finished))):
+            if max_chunks is not None and chunk >= max_chunks:
+                status = "interrupted"
+                break
+            t_chunk = time.time()
+            new_carry, metrics = chunk_fn(carry)
+            metrics = jax.device_get(metrics)
+            _check_finite(metrics, seeds, chunk + 1, last_saved, out_dir)
+            carry, chunk = new_carry, chunk + 1
+            _write_logs(out_dir, seeds, metrics, chunk, time.time() - t0, board)
+            if config.snapshot_every and chunk % config.snapshot_every == 0:
+                _snapshot(out_dir, seeds, learner, carry, config, metrics)
+            done_all = bool(np.all(metrics["finished"]))
+            if chunk % config.checkpoint_every == 0 or done_all or stop.requested:
+                mngr.save(chunk, args=_save_args(carry))
+                mngr.wait_until_finished()
+                last_saved = chunk
+            if bar is not None:
+                _update_bar(bar, learner, config, metrics, time.time() - t_chunk)
+            if stop.requested:
+                status = "interrupted"
+                break
+    if bar is not None:
+        bar.close()
+    if board is not None:
+        board.close()
+    if status == "finished":
+        _export(out_dir, seeds, learner, carry, config, time.time() - t0,
+                int(np.min(np.asarray(carry.env_steps))) - steps_before)
+    mngr.close()
+    return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
+
+
+def _start(out_dir: Path, config: TrainConfig, seeds: list[int], learner: Learner, init: Any, keys: jax.Array,
+           sharding: NamedSharding, mngr: Any, resume: bool, command: str | None) -> tuple[Any, int]:
+    """(carry, chunk): restored from the latest checkpoint on a resume (its logs cut back to it, the resume
+    recorded), else fresh from the seeds' keys with the config and run metadata written."""
     chunk = 0
     if resume:
         abstract = jax.eval_shape(jax.vmap(learner.init), keys)
@@ -250,66 +303,46 @@ def run_experiment(
         (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
         carry = init(keys)
-    for s in seeds:
-        (out_dir / f"seed{s}").mkdir(exist_ok=True)
+    return carry, chunk
 
-    bar = None
-    if progress:
-        from tqdm import tqdm
 
-        unit = {"episodes": "ep", "env_steps": "step"}.get(learner.budget_metric, learner.budget_metric)
-        bar = tqdm(total=learner.budget, unit=unit, desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
-                   dynamic_ncols=True)
-        bar.set_postfix_str("compiling the training program (once per process) …")
-        bar.refresh()
-    t0, last_saved, status = time.time(), chunk, "finished"
-    steps_before = int(np.min(np.asarray(carry.env_steps)))
-    with _StopFlag() as stop:
-        while not bool(np.all(np.asarray(carry.finished))):
-            if max_chunks is not None and chunk >= max_chunks:
-                status = "interrupted"
-                break
-            t_chunk = time.time()
-            new_carry, metrics = chunk_fn(carry)
-            metrics = jax.device_get(metrics)
-            bad = ~np.isfinite(metrics["loss"]) | ~np.isfinite(metrics["q_abs_max"])
-            if bad.any():
-                which = [seeds[i] for i in np.flatnonzero(bad)]
-                raise TrainingDiverged(f"non-finite loss/Q in chunk {chunk + 1} (seeds {which}); "
-                                       f"the last good checkpoint (chunk {last_saved}) is kept in {out_dir}")
-            carry, chunk = new_carry, chunk + 1
-            elapsed = time.time() - t0
-            for i, s in enumerate(seeds):
-                line = _log_line(metrics, i, chunk, elapsed)
-                with open(out_dir / f"seed{s}" / LOG_FILE, "a") as f:
-                    f.write(line + "\n")
-                if board is not None:
-                    board.write(s, json.loads(line))
-            if config.snapshot_every and chunk % config.snapshot_every == 0:
-                _snapshot(out_dir, seeds, learner, carry, config, metrics)
-            done_all = bool(np.all(metrics["finished"]))
-            if chunk % config.checkpoint_every == 0 or done_all or stop.requested:
-                mngr.save(chunk, args=_save_args(carry))
-                mngr.wait_until_finished()
-                last_saved = chunk
-            if bar is not None:
-                bar.n = min(int(np.mean(metrics[learner.budget_metric])), learner.budget)
-                sps = np.sum(metrics["live_steps"]) * config.num_envs / max(time.time() - t_chunk, 1e-9)
-                bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
-                                success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}")
-                bar.refresh()
-            if stop.requested:
-                status = "interrupted"
-                break
-    if bar is not None:
-        bar.close()
-    if board is not None:
-        board.close()
-    if status == "finished":
-        _export(out_dir, seeds, learner, carry, config, time.time() - t0,
-                int(np.min(np.asarray(carry.env_steps))) - steps_before)
-    mngr.close()
-    return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
+def _progress_bar(learner: Learner, config: TrainConfig, seeds: list[int]) -> Any:
+    """A tqdm bar over the learner's budget, saying that the first chunk compiles."""
+    from tqdm import tqdm
+
+    unit = {"episodes": "ep", "env_steps": "step"}.get(learner.budget_metric, learner.budget_metric)
+    bar = tqdm(total=learner.budget, unit=unit, desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
+               dynamic_ncols=True)
+    bar.set_postfix_str("compiling the training program (once per process) …")
+    bar.refresh()
+    return bar
+
+
+def _check_finite(metrics: dict, seeds: list[int], chunk: int, last_saved: int, out_dir: Path) -> None:
+    """Stop the run on a non-finite loss or Q value in `chunk`, naming the seeds and the checkpoint kept."""
+    bad = ~np.isfinite(metrics["loss"]) | ~np.isfinite(metrics["q_abs_max"])
+    if bad.any():
+        which = [seeds[i] for i in np.flatnonzero(bad)]
+        raise TrainingDiverged(f"non-finite loss/Q in chunk {chunk} (seeds {which}); "
+                               f"the last good checkpoint (chunk {last_saved}) is kept in {out_dir}")
+
+
+def _update_bar(bar: Any, learner: Learner, config: TrainConfig, metrics: dict, chunk_s: float) -> None:
+    bar.n = min(int(np.mean(metrics[learner.budget_metric])), learner.budget)
+    sps = np.sum(metrics["live_steps"]) * config.num_envs / max(chunk_s, 1e-9)
+    bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
+                    success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}")
+    bar.refresh()
+
+
+def _write_logs(out_dir: Path, seeds: list[int], metrics: dict, chunk: int, elapsed: float, board: Any) -> None:
+    """One log line per seed for this chunk (and its TensorBoard scalars)."""
+    for i, s in enumerate(seeds):
+        line = _log_line(metrics, i, chunk, elapsed)
+        with open(out_dir / f"seed{s}" / LOG_FILE, "a") as f:
+            f.write(line + "\n")
+        if board is not None:
+            board.write(s, json.loads(line))
 
 
 def _save_args(carry: Any):

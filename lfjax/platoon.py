@@ -17,7 +17,8 @@ from typing import Any
 import jax
 
 from lfjax.env import geometry as geo
-from lfjax.env.env import EnvConfig
+from lfjax.env.config import EnvConfig
+from lfjax.env.world import world_distribution
 
 ROW_METRICS = ("success_rate", "success_ci95", "collision_rate", "collision_leader_rate", "collision_follower_rate",
                "collision_robots_rate", "timeout_rate", "time_to_goal_mean", "time_to_last_out_mean",
@@ -28,10 +29,8 @@ ROW_METRICS = ("success_rate", "success_ci95", "collision_rate", "collision_lead
 def channel_distribution(geometry: str, packet_loss: float = 0.0, delay_min: int = 4, delay_max: int = 4,
                          tau_delay: int = 4) -> geo.GeometryDistribution:
     """The named evaluation geometry's distribution (`easy|medium|hard|generalization`) with this channel."""
-    dist = geo.as_distribution(geometry)
-    base = dist.base.replace(delay_min=delay_min, delay_max=delay_max, packet_loss=packet_loss)
-    geo.validate_params(jax.device_get(base), tau_delay=tau_delay)
-    return geo.GeometryDistribution(geo.as_arrays(base), dist.strength)
+    channel = {"delay_min": delay_min, "delay_max": delay_max, "packet_loss": packet_loss}
+    return world_distribution(geometry, channel=channel, tau_delay=tau_delay)
 
 
 def base_env_config(policy: Any) -> EnvConfig:
@@ -40,7 +39,7 @@ def base_env_config(policy: Any) -> EnvConfig:
     return getattr(policy, "env_config", None) or EnvConfig(action_table=ev._action_table_name(policy))
 
 
-def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = ("hard", "generalization"),
+def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SOLVED_GEOMETRIES,
                  num_followers: Iterable[int] = range(1, 7), packet_losses: Iterable[float] = (0.0, 0.1, 0.3),
                  topologies: Iterable[str] = ("predecessor", "leader"),
                  success_modes: Iterable[str] = ("leader", "platoon"), num_episodes: int = 200,

@@ -17,7 +17,7 @@ from flax import serialization
 
 from lfjax.agent.networks import QNetwork
 from lfjax.env.actions import action_table
-from lfjax.env.env import EnvConfig
+from lfjax.env.config import EnvConfig
 
 POLICY_FILE = "policy.msgpack"
 FORMAT_VERSION = 1

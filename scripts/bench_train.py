@@ -23,11 +23,10 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from lfjax.agent.dqn import dqn_loss, update_target
 from lfjax.config import load_config
 from lfjax.experiment import over_seeds
+from lfjax.learners.dqn import DQNLearner, dqn_loss, update_target
 from lfjax.provenance import git_commit, host_cpu
-from lfjax.train import Learner
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,7 +52,7 @@ def interleaved(timers: dict, repeats: int) -> dict[str, list[float]]:
     return times
 
 
-def _filled(learner: Learner, seeds: int, warm_chunks: int = 2, vmap_one: bool = False):
+def _filled(learner: DQNLearner, seeds: int, warm_chunks: int = 2, vmap_one: bool = False):
     """A carry ([seeds, ...]) whose replay is past warm-up, so every step does an update. The program is the
     one `run_experiment` compiles (`over_seeds`: unbatched for one seed) unless `vmap_one` forces vmap."""
     keys = jnp.stack([jax.random.PRNGKey(s) for s in range(seeds)])
@@ -70,7 +69,7 @@ def _filled(learner: Learner, seeds: int, warm_chunks: int = 2, vmap_one: bool =
 
 def bench_fused(config, seeds: int, vmap_one: bool = False):
     """(timer of one chunk of the whole fused training step, compile seconds)."""
-    learner = Learner(config)
+    learner = DQNLearner(config)
     carry, compiled, compile_s = _filled(learner, seeds, vmap_one=vmap_one)
     holder = {"c": carry}
 
@@ -84,7 +83,7 @@ def bench_fused(config, seeds: int, vmap_one: bool = False):
 def bench_bare_update(config, steps: int, one_online_pass: bool = False):
     """Timer of `steps` bare DDQN updates (sample-free: a fixed batch of 128; loss, grads, Adam, soft target);
     `one_online_pass`: the online network over [s; s′] in one pass of 256 rows instead of two of 128."""
-    learner = Learner(config)
+    learner = DQNLearner(config)
     carry, compiled, _ = _filled(learner, 1, warm_chunks=1)
     c = jax.tree_util.tree_map(lambda x: x[0], carry)
     _, batch, w = learner.replay.sample(c.replay, jax.random.PRNGKey(0), config.replay.batch_size, 0.4)
@@ -111,7 +110,7 @@ def bench_sample(config, prioritized: bool, steps: int):
     from dataclasses import replace
 
     cfg = replace(config, replay=replace(config.replay, prioritized=prioritized))
-    learner = Learner(cfg)
+    learner = DQNLearner(cfg)
     rb = learner.replay
     state = rb.init()
     state = state.replace(size=jnp.int32(cfg.replay.capacity),
@@ -131,7 +130,7 @@ def bench_pqn(config, repeats: int) -> dict:
     """PQN for one seed (the unbatched program): env steps/s of a whole iteration and the split between
     acting (the rollout: network forward + env step), targets (the next-state pass + reverse scan) and
     updates (epochs × minibatches), each timed as its own compiled program on a trained-for-a-while carry."""
-    from lfjax.agent.pqn import PQNLearner
+    from lfjax.learners.pqn import PQNLearner
 
     learner = PQNLearner(config)
     t = time.perf_counter()

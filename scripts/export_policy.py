@@ -34,12 +34,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "runtime"))
 
 from lfjax_runtime.network import LAYER_NORM_EPSILON, expected_shapes, weight_names  # noqa: E402
-from lfjax_runtime.observation import FRAME_LAYOUT, VELOCITY_LAYOUT  # noqa: E402
 from lfjax_runtime.policy import FORMAT, POLICY_JSON, WEIGHTS_FILE  # noqa: E402
 
 ONNX_OPSET = 17  # the first opset with LayerNormalization
 ONNX_IR_VERSION = 8  # the oldest IR that carries opset 17, so older onnxruntime builds load the graph
-V_PREV_SCALE, OMEGA_PREV_SCALE = 0.5, 1.0  # lfjax.env.env._observe divides the previous command by these
+V_PREV_SCALE, OMEGA_PREV_SCALE = 0.5, 1.0  # lfjax.env.observation.observe divides the previous command by these
 
 
 def sha256(path: Path) -> str:
@@ -171,8 +170,7 @@ def export(run: Path, out: Path, onnx_path: Path | None = None, command: str | N
             "obs_pos_scale": env.obs_pos_scale, "obs_dlf_scale": env.obs_dlf_scale,
             "v_prev_scale": V_PREV_SCALE, "omega_prev_scale": OMEGA_PREV_SCALE, "target_mode": env.target_mode,
             "velocity": env.velocity_obs,
-            "frame_layout": [*FRAME_LAYOUT, *(VELOCITY_LAYOUT if env.velocity_obs else ()),
-                             *(f"lidar_{k}" for k in range(env.num_beams))],
+            "frame_layout": list(env.obs_layout.frame_names),  # the env's own table (lfjax.env.observation)
         },
         "env": to_dict(env),
         "weights_file": WEIGHTS_FILE,

@@ -30,8 +30,9 @@ import numpy as np
 import lfjax
 from lfjax.config import load_config
 from lfjax.env import geometry as geo
-from lfjax.env.env import EnvConfig, LeaderFollowerEnv
-from lfjax.learner import make_learner
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
+from lfjax.learners import make_learner
 from lfjax.policy import Policy
 
 TINY_PQN = {"num_envs": 16, "chunk_steps": 64, "agent": {"hidden": 32, "head_hidden": 16},
@@ -63,9 +64,14 @@ STEPS = 200
 
 
 def tree_hash(tree) -> str:
+    """SHA-256 over (path, dtype, shape, bytes) of every leaf, in path order: a moved field, a renamed class or
+    a reordered dataclass leaves it unchanged; a renamed field or any changed bit does not."""
     h = hashlib.sha256()
-    for leaf in jax.tree_util.tree_leaves(jax.device_get(tree)):
-        h.update(np.ascontiguousarray(leaf).tobytes())
+    leaves, _ = jax.tree_util.tree_flatten_with_path(jax.device_get(tree))
+    for path, leaf in sorted(leaves, key=lambda x: jax.tree_util.keystr(x[0])):
+        a = np.ascontiguousarray(leaf)
+        h.update(f"{jax.tree_util.keystr(path)}|{a.dtype}|{a.shape}|".encode())
+        h.update(a.tobytes())
     return h.hexdigest()
 
 
@@ -101,7 +107,7 @@ def env_cases() -> dict[str, str]:
             if env.config.num_followers > 1:  # a lossy channel with a varying delay
                 params = params.replace(packet_loss=jnp.float32(0.3), delay_min=jnp.int32(1))
 
-            def run(params, key):
+            def run(params, key, env=env):
                 s0 = env.reset(key, params)
 
                 def one(s, x):

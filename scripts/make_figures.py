@@ -4,7 +4,8 @@
 Inputs: results/runs/<variant>/seed<k>/{policy.msgpack, log.jsonl.gz} (trained policies, params only) and the
 baseline controllers. Outputs: results/table2.json, results/table2.md, results/figures/{fig3_success.png,
 learning_curves.png}. Every policy is re-evaluated with the fixed evaluation key (cached per policy file
-hash in results/eval_cache/, so a rerun with unchanged policies is fast).
+hash in results/eval_cache/, so a rerun with unchanged policies is fast). Each row's label and group (which
+figure panel and table block it is in) are `label:` and `group:` of its configs/<variant>.yaml.
 
     python scripts/make_figures.py [--episodes 500] [--variants full,no_per]
 """
@@ -12,6 +13,7 @@ hash in results/eval_cache/, so a rerun with unchanged policies is fast).
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import time
@@ -24,11 +26,17 @@ from lfjax.monitor import log_file, read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
-# Every run of the paper's protocol, in table order.
-ORDER = ["full", "full_snapshots", "full_beta1", "full_lr_quarter", "no_dueling", "no_dueling_beta1", "no_per",
-         "no_stacking", "no_golden_ratio", "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm", "no_curriculum",
-         "full_goal_target"]
-# Protocol runs that are not rows of the paper: experiments that test an explanation of a paper row.
+# A row's label and group are data: `label:` and `group:` in configs/<variant>.yaml (`variant_meta`). The
+# groups this script lays out: the paper-protocol rows (their own figure panels and phase table), the PQN block.
+PAPER_GROUP, PQN_GROUP = "paper protocol", "PQN"
+# The order of the rows in every table and figure (a variant not listed follows, by name): the paper's protocol,
+# each row beside its diagnostics and redraw, then the PQN rows, each beside its retrain with snapshots.
+ROW_ORDER = ["full", "full_snapshots", "full_beta1", "full_lr_quarter", "no_dueling", "no_dueling_beta1", "no_per",
+             "no_stacking", "no_golden_ratio", "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm",
+             "no_curriculum", "full_goal_target"] + [r for v in ("pqn", "pqn_no_stacking", "pqn_uniform_actions",
+                                                               "pqn_plain_head", "pqn_no_layernorm", "pqn_curriculum")
+                                                     for r in (v, f"{v}_snapshots")]
+# Footnotes of Table 2. Diagnostics: protocol runs that test an explanation of a paper row.
 DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule what breaks it?",
               "full_lr_quarter": "Full with Adam's lr at a quarter (1.25e-4), as Schaul et al. ran PER: is it the β "
                                  "bias or the step size?",
@@ -38,15 +46,15 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
 # Paper rows drawn a second time (new seeds, another machine), listed beside the first draw.
 REDRAWN = {"full_snapshots": "Full retrained: a second draw of 5 seeds on the AMD machine with a policy snapshot "
                              "every 10 chunks (configs/full_snapshots.yaml = full.yaml + snapshot_every: 10)"}
-# The second learner (PQN, configs/pqn*.yaml) and the paper's ablations under it: Table 2's second block.
+# The "changes" column of the PQN block (configs/pqn*.yaml: the paper's ablations under the second learner).
 PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)",
                "pqn_uniform_actions": "No Golden Ratio (uniform table)", "pqn_plain_head": "No Dueling (plain head)",
                "pqn_no_layernorm": "no LayerNorm", "pqn_curriculum": "the paper's curriculum added"}
 # Each row retrained as 5 vmapped seeds on the AMD machine with a snapshot every 20 rollouts, to score it over its last snapshots.
 RETRAINED = " (retrained: 5 vmapped seeds on the AMD machine, a snapshot every 20 rollouts)"
 PQN_ABLATES |= {f"{v}_snapshots": ("–" if v == "pqn" else a) + RETRAINED for v, a in list(PQN_ABLATES.items())}
-PQN_ORDER = [r for v in ("pqn", "pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm",
-                         "pqn_curriculum") for r in (v, f"{v}_snapshots")]
+# A run no shipped config describes (a validation-selected copy, scripts/select_policy.py) is one of ours.
+UNCONFIGURED = ("{name} (ours)", "ours")
 CONTROLLERS = ("waypoint", "apf", "random")
 
 
@@ -150,13 +158,7 @@ def main() -> None:
     from lfjax.provenance import git_commit, host_cpu
 
     runs = RESULTS / "runs"
-    known = ORDER + PQN_ORDER
-    variants = [v for v in known if (runs / v).is_dir()] + sorted(
-        p.name for p in runs.glob("*") if p.is_dir() and p.name not in known) if runs.is_dir() else []
-    if args.variants:
-        variants = [v for v in variants if v in args.variants.split(",")]
-    # Platoon leaders solve another task (N followers, its own success mode): results/platoon/ scores them.
-    variants = [v for v in variants if _num_followers(runs / v) == 1]
+    variants = reported_variants(runs, args.variants.split(",") if args.variants else None)
     table = {"variants": {}, "controllers": {}, "paper": paper_reference(), "episodes": args.episodes,
              "command": f"python scripts/make_figures.py --episodes {args.episodes}"
                         + (f" --results {args.results}" if Path(args.results) != ROOT / "results" else ""),
@@ -189,7 +191,8 @@ def main() -> None:
     table["per_plateau_episodes"] = per_claim
     table["per_episodes_to_80pct_success"] = {v: {s: first_episode_at(lg) for s, lg in logs[v].items()}
                                               for v in per_claim}
-    table["training_phases"] = {v: {s: phase_summary(lg) for s, lg in logs[v].items()} for v in logs if v in ORDER}
+    table["training_phases"] = {v: {s: phase_summary(lg) for s, lg in logs[v].items()} for v in logs
+                                if _group(v) == PAPER_GROUP}
 
     RESULTS.mkdir(exist_ok=True)
     table["wall_s"] = round(time.time() - t_start, 1)  # this call, its evaluations included
@@ -198,6 +201,38 @@ def main() -> None:
     (RESULTS / "table2.md").write_text(render_markdown(table))
     draw_figures(table, logs)
     print((RESULTS / "table2.md").read_text())
+
+
+def reported_variants(runs: Path, only: list[str] | None = None) -> list[str]:
+    """The variants (folders of `runs`) the tables report, in row order (`ROW_ORDER`, then the rest by name);
+    `only` keeps those named. Platoon leaders solve another task (N followers, its own success mode):
+    results/platoon/ scores them."""
+    if not runs.is_dir():
+        return []
+    folders = {p.name for p in runs.glob("*") if p.is_dir()}
+    variants = [v for v in ROW_ORDER if v in folders] + sorted(folders - set(ROW_ORDER))
+    return [v for v in variants if (only is None or v in only) and _num_followers(runs / v) == 1]
+
+
+@functools.cache
+def variant_meta(name: str) -> tuple[str, str]:
+    """(label, group) of a variant: `label` (empty: `name`) and `group` of its shipped config, the YAML of that
+    name (`lfjax.config.config_dirs`: `$LFJAX_CONFIGS` first). A run's saved config.yaml is not read: runs
+    saved before the fields existed lack them. No shipped config of that name: `UNCONFIGURED`."""
+    from lfjax.config import available_configs, load_config
+
+    if name not in available_configs():
+        return UNCONFIGURED[0].format(name=name), UNCONFIGURED[1]
+    config = load_config(name)
+    return config.label or config.name, config.group
+
+
+def _label(v: str) -> str:
+    return variant_meta(v)[0]
+
+
+def _group(v: str) -> str:
+    return variant_meta(v)[1]
 
 
 def _num_followers(run: Path) -> int:
@@ -215,12 +250,6 @@ def _pct(x, ci=None) -> str:
     if ci:
         s += f" [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
     return s
-
-
-def _label(v: str) -> str:
-    if v in PQN_ORDER:
-        return f"{v} (PQN)"
-    return f"{v} (diagnostic)" if v in DIAGNOSTIC else v if v in ORDER else f"{v} (ours)"
 
 
 def _phase_cell(p: dict | None) -> str:
@@ -306,7 +335,7 @@ def render_markdown(table: dict) -> str:
                          + " | ".join(f"{_pct(x[g]['success_rate_iqm'], x[g]['success_rate_iqm_ci95'])}"
                                       for g in ("hard", "generalization") for x in (a, sn)) + " |")
         lines.append("")
-    pqn_rows = [v for v in PQN_ORDER if v in table["variants"]]
+    pqn_rows = [v for v in table["variants"] if _group(v) == PQN_GROUP]
     if pqn_rows:
         lines += ["## Under PQN: the paper's ablations with the second learner", "",
                   "configs/pqn.yaml (parallel Q(λ), 3M env steps per seed, no curriculum) and one change each. "
@@ -315,7 +344,7 @@ def render_markdown(table: dict) -> str:
                   "|---|---|---|---|---|---|---|---|"]
         for v in pqn_rows:
             a = table["variants"][v]["aggregate"]
-            lines.append(f"| {v} | {PQN_ABLATES[v]} | {a['hard']['seeds']} | "
+            lines.append(f"| {v} | {PQN_ABLATES.get(v, '')} | {a['hard']['seeds']} | "
                          + " | ".join(_pct(a[g]["success_rate"], a[g]["success_rate_ci95_seeds"]) for g in GEOMETRIES)
                          + f" | {_pct(a['hard']['collision_rate'])} |")
         lines.append("")
@@ -365,8 +394,8 @@ def draw_performance_profile(table: dict, path: Path) -> None:
     taus = np.linspace(0.0, 1.0, 51)
     profiles, bands = performance_profiles(rows, taus)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
-    for ax, title, keep in ((axes[0], "the paper's protocol (DQN)", lambda v: v in ORDER),
-                            (axes[1], "ours (DQN variants, PQN rows)", lambda v: v not in ORDER)):
+    for ax, title, keep in ((axes[0], "the paper's protocol (DQN)", lambda v: _group(v) == PAPER_GROUP),
+                            (axes[1], "ours (DQN variants, PQN rows)", lambda v: _group(v) != PAPER_GROUP)):
         for v in [v for v in rows if keep(v)]:
             line, = ax.plot(100 * taus, profiles[v], lw=1.4, label=f"{_label(v)} ({len(rows[v])})")
             ax.fill_between(100 * taus, bands[v][0], bands[v][1], color=line.get_color(), alpha=0.12)
@@ -422,7 +451,7 @@ def draw_figures(table: dict, logs: dict) -> None:
 
     draw_performance_profile(table, figs / "performance_profile.png")
 
-    groups = [(title, {v: lg for v, lg in logs.items() if (v in ORDER) == paper})
+    groups = [(title, {v: lg for v, lg in logs.items() if (_group(v) == PAPER_GROUP) == paper})
               for title, paper in (("the paper's protocol", True), ("ours", False))]
     groups = [(title, g) for title, g in groups if g]
     if groups:
@@ -454,7 +483,7 @@ def _mark_phases(ax, group: dict) -> None:
     """Dotted lines at the paper curriculum's phase boundaries, on a plot of paper-protocol rows only."""
     from lfjax.config import load_config
 
-    if any(v in ORDER for v in group):
+    if any(_group(v) == PAPER_GROUP for v in group):
         curriculum = load_config(ROOT / "configs" / "paper.yaml").curriculum
         for boundary in (curriculum.phase1_end, curriculum.phase2_end):
             ax.axvline(boundary, color="k", lw=0.8, ls=":")

@@ -20,7 +20,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from lfjax.env import geometry as geo
-from lfjax.env.env import EnvConfig, LeaderFollowerEnv
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STEPS = 300

@@ -49,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     from lfjax.baselines.waypoint import WaypointController
-    from lfjax.env.env import EnvConfig, LeaderFollowerEnv
+    from lfjax.env.config import EnvConfig
+    from lfjax.env.env import LeaderFollowerEnv
     from lfjax.evaluate import episode_distribution
     from lfjax.viz import COLORS, draw_scene, draw_world, make_rollout, param_floats
 

@@ -23,7 +23,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lfjax.env.env import SUCCESS
+from lfjax.env import geometry as geo
+from lfjax.env.outcome import SUCCESS
 from lfjax.evaluate import VALIDATION_KEY, episode_distribution, rollout_episodes
 from lfjax.experiment import SNAPSHOT_DIR
 from lfjax.monitor import log_file
@@ -31,7 +32,7 @@ from lfjax.policy import POLICY_FILE, Policy, load_policy
 from lfjax.provenance import git_commit
 
 ROOT = Path(__file__).resolve().parents[1]
-SETTINGS = ("hard", "generalization")
+SETTINGS = geo.SOLVED_GEOMETRIES
 
 
 def validation_metrics(policies: list[Policy], setting: str, episodes: int) -> dict[str, np.ndarray]:

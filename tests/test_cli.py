@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from lfjax import cli
-from lfjax.config import load_config, parse_overrides, resolve_config
+from lfjax.config import load_config, resolve_config
+from lfjax.overrides import parse_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICY = ROOT / "results" / "runs" / "pqn" / "seed0"
@@ -89,3 +90,16 @@ def test_evaluate_takes_a_seed_folder(tmp_path, capsys):
     assert set(data["results"]) == {"seed0"} and all(data[k] for k in ("command", "git_commit", "cpu"))
     assert cli.evaluate(["--policy", str(POLICY.parent), "--seed", "9", "--episodes", "4"]) == 2
     assert "holds no seed9" in capsys.readouterr().err
+
+
+def test_the_cli_names_the_geometries_lfjax_defines():
+    from lfjax.env import geometry as geo
+
+    assert cli.GEOMETRIES == geo.GEOMETRIES and cli.EVAL_GEOMETRIES == geo.SOLVED_GEOMETRIES
+
+
+def test_snapshot_every_is_a_flag():
+    args = cli.train_parser().parse_args(["--config", "pqn", "--snapshot-every", "2"])
+    assert cli.resolve_train_config(args).snapshot_every == 2
+    with pytest.raises(ValueError, match=r"snapshot_every must be an int in \[0, inf\), got -1"):
+        cli.resolve_train_config(cli.train_parser().parse_args(["--snapshot-every", "-1"]))

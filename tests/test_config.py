@@ -40,7 +40,7 @@ def test_variants_differ_from_paper_only_where_named():
     }
     for name, fields in expect.items():
         diff = config_diff(paper, to_dict(load_config(f"configs/{name}.yaml")))
-        changed = {d.split(":")[0] for d in diff} - {"name"}
+        changed = {d.split(":")[0] for d in diff} - {"name", "label", "group"}
         assert changed == fields, (name, changed)
 
 
@@ -54,7 +54,7 @@ def test_pqn_ablations_differ_from_pqn_only_where_named():
               | {f"env.dynamics.{k}" for k in DYNAMICS_FIELDS}}
     for name, fields in expect.items():
         diff = config_diff(pqn, to_dict(load_config(f"configs/{name}.yaml")))
-        assert {d.split(":")[0] for d in diff} - {"name"} == fields, name
+        assert {d.split(":")[0] for d in diff} - {"name", "label", "group"} == fields, name
 
 
 def test_snapshot_retrains_differ_from_their_row_only_in_snapshot_every():
@@ -62,7 +62,7 @@ def test_snapshot_retrains_differ_from_their_row_only_in_snapshot_every():
     for path in sorted(glob.glob("configs/*_snapshots.yaml")):
         base = path.replace("_snapshots.yaml", ".yaml")
         diff = config_diff(to_dict(load_config(base)), to_dict(load_config(path)))
-        assert {d.split(":")[0] for d in diff} - {"name"} == {"snapshot_every"}, path
+        assert {d.split(":")[0] for d in diff} - {"name", "label", "group"} == {"snapshot_every"}, path
 
 
 def test_round_trip():
@@ -150,7 +150,7 @@ def test_channel_section_reaches_the_training_distribution():
     """`channel:` (world.md §17) is validated at load time and feeds both learners' episode sampler."""
     import jax
 
-    from lfjax.learner import make_learner
+    from lfjax.learners import make_learner
 
     with pytest.raises(ValueError, match=r"channel: ChannelDistribution\.packet_loss"):
         load_config("configs/pqn_platoon.yaml", {"channel": {"packet_loss": [0.0, 1.5]}})

@@ -12,7 +12,8 @@ import lfjax
 from lfjax import cli
 from lfjax.baselines import WaypointController
 from lfjax.env import dynamics as dyn
-from lfjax.env.env import EnvConfig, LeaderFollowerEnv
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
 
 FULL = 39  # the action (v, ω) = (0.5, 1.0)
 

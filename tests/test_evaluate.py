@@ -6,7 +6,7 @@ import numpy as np
 
 import lfjax
 from lfjax.agent.networks import QNetwork
-from lfjax.env.env import EnvConfig
+from lfjax.env.config import EnvConfig
 from lfjax.evaluate import _TRACES, _compiled_rollout, episode_distribution, rollout_episodes
 from lfjax.policy import Policy
 
@@ -55,7 +55,7 @@ def test_validation_key_is_not_the_evaluation_key():
 
 def test_evaluate_reports_formation_metrics():
     from lfjax.baselines import WaypointController
-    from lfjax.env.env import EnvConfig
+    from lfjax.env.config import EnvConfig
 
     # the leader topology: under the predecessor chain three followers are string-unstable (docs/platoons.md)
     m = lfjax.evaluate(WaypointController(), "hard", num_episodes=6,

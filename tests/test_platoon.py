@@ -15,7 +15,11 @@ import pytest
 
 from lfjax.env import follower as fol
 from lfjax.env import geometry as geo
-from lfjax.env.env import OUTCOMES, EnvConfig, LeaderFollowerEnv, ObsLayout, start_chain
+from lfjax.env.chain import start_chain
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
+from lfjax.env.observation import ObsLayout
+from lfjax.env.outcome import OUTCOMES
 
 GOLDEN = pathlib.Path(__file__).parent / "data" / "golden_env_n1.npz"
 CODE = {name: i for i, name in enumerate(OUTCOMES)}

@@ -1,4 +1,4 @@
-"""PQN (lfjax/agent/pqn.py): Q(λ) targets against hand computations, the compiled loop, resume, and a smoke
+"""PQN (lfjax/learners/pqn.py): Q(λ) targets against hand computations, the compiled loop, resume, and a smoke
 run that learns the phase-1 geometry."""
 
 import json
@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 import lfjax
-from lfjax.agent.pqn import PQNLearner, q_lambda_targets
 from lfjax.config import load_config
 from lfjax.env import geometry as geo
 from lfjax.experiment import params_hash, run_experiment
-from lfjax.learner import make_train
+from lfjax.learners import make_train
+from lfjax.learners.pqn import PQNLearner, q_lambda_targets
 from lfjax.monitor import read_log_text
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -187,9 +187,9 @@ def test_one_step_replay_equals_the_base_batch():
 def test_importance_weights_scale_each_samples_gradient():
     """dqn_loss: scaling one sample's weight by k scales its gradient contribution by k (and the weight picks
     which sample contributes)."""
-    from lfjax.agent.dqn import dqn_loss
     from lfjax.agent.networks import QNetwork
     from lfjax.agent.replay import Batch
+    from lfjax.learners.dqn import dqn_loss
 
     net = QNetwork(num_actions=4, hidden=8, num_layers=1, head_hidden=8)
     k = jax.random.split(jax.random.PRNGKey(0), 4)

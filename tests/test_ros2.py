@@ -214,7 +214,7 @@ def test_velocity_policy_reads_the_odometry_twist(ros, tmp_path):
     from lfjax_runtime.observation import HEAD_DIM
 
     from lfjax.agent.networks import QNetwork
-    from lfjax.env.env import EnvConfig
+    from lfjax.env.config import EnvConfig
     from lfjax.policy import save_policy
 
     cfg = EnvConfig(velocity_obs=True)
@@ -486,7 +486,7 @@ def test_path_follower_law_matches_lfjax():
     jnp = pytest.importorskip("jax.numpy")
     from lfjax_runtime import follower as rt_fol
 
-    from lfjax.env import env as lf_env
+    from lfjax.env import config as lf_env
     from lfjax.env import follower as fol
 
     assert rt_fol.TRAIL_SPACING == lf_env.TRAIL_SPACING

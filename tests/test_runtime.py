@@ -26,8 +26,10 @@ from lfjax.agent.networks import QNetwork
 from lfjax.env import dynamics
 from lfjax.env import geometry as geo
 from lfjax.env.actions import uniform_actions
-from lfjax.env.env import SUCCESS, EnvConfig, LeaderFollowerEnv
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.lidar import lidar_scan
+from lfjax.env.outcome import SUCCESS
 from lfjax.env.wrappers import AutoReset, FrameStack
 from lfjax.evaluate import EVAL_KEY
 from lfjax.policy import Policy, save_policy
@@ -375,7 +377,7 @@ def test_runtime_mirrors_the_observation_layout():
     """runtime/ is JAX-free, so it mirrors lfjax's `ObsLayout` as constants: they must agree."""
     from lfjax_runtime import observation as rt_obs
 
-    from lfjax.env.env import ObsLayout
+    from lfjax.env.observation import ObsLayout
 
     layout = ObsLayout()
     assert rt_obs.HEAD_DIM == layout.head_dim

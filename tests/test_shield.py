@@ -20,7 +20,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfjax.env.env import LEADER_OMEGA_MAX, LEADER_V_MAX, EnvConfig
+from lfjax.env.actions import OMEGA_MAX as LEADER_OMEGA_MAX
+from lfjax.env.actions import V_MAX as LEADER_V_MAX
+from lfjax.env.config import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "runtime"))

@@ -16,9 +16,9 @@ import pytest
 import lfjax
 from lfjax.config import load_config
 from lfjax.experiment import TrainingDiverged, params_hash, run_experiment
+from lfjax.learners.dqn import DQNLearner
 from lfjax.monitor import read_log_text
 from lfjax.provenance import host_cpu
-from lfjax.train import Learner
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
@@ -52,7 +52,7 @@ def test_a_run_ending_at_a_phase_boundary_logs_its_phase_and_a_finished_seed_sto
     lever), so the same program also shows the n-step learner training: updates made, finite losses."""
     cfg = load_config(SMOKE, {"episodes": 12, "curriculum": {"phase1_end": 12, "phase2_end": 12},
                               "replay": {"n_step": 3}})
-    learner = Learner(cfg)
+    learner = DQNLearner(cfg)
     chunk = jax.jit(learner.chunk)
     c = jax.jit(learner.init)(jax.random.PRNGKey(0))
     phases = []
@@ -143,7 +143,7 @@ def test_sigterm_then_sigkill_then_resume_match_uninterrupted_run(tmp_path, smok
 def test_non_finite_loss_stops_and_keeps_last_checkpoint(tmp_path, smoke, monkeypatch):
     import lfjax.experiment as ex
 
-    class Exploding(Learner):
+    class Exploding(DQNLearner):
         def chunk(self, c):
             c, m = super().chunk(c)
             m["loss"] = jnp.where(m["episodes"] >= 6, jnp.nan, m["loss"])
@@ -223,7 +223,7 @@ def test_one_seed_alone_is_close_to_the_same_seed_in_a_batch(tmp_path, smoke):
         np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-3, atol=1e-4)
 
 
-# ------------------------------------------------------------------ what Learner.step stores as the discount
+# ------------------------------------------------------------------ what DQNLearner.step stores as the discount
 BOUNDARY = 12  # one vector step of the smoke config's 12 envs ending together
 
 
@@ -235,7 +235,7 @@ def stored_transitions():
     it wrote, their stored discount, and the env's flags/outcome/geometry for those transitions."""
     cfg = load_config(SMOKE, {"episodes": 1000, "env": {"max_steps": 3},
                               "curriculum": {"phase1_end": BOUNDARY, "phase2_end": BOUNDARY, "d_coll": [0.35, 2.9]}})
-    learner = Learner(cfg)
+    learner = DQNLearner(cfg)
     step = jax.jit(learner.step)
     c = jax.jit(learner.init)(jax.random.PRNGKey(0))
     rows, start_count = [], np.zeros(cfg.num_envs, int)  # the episode count each env's episode was drawn at
@@ -263,7 +263,7 @@ def test_time_outs_are_stored_with_discount_one(stored_transitions):
 
 
 def test_terminal_transitions_are_stored_with_discount_zero(stored_transitions):
-    from lfjax.env.env import OUTCOMES
+    from lfjax.env.outcome import OUTCOMES
 
     t = stored_transitions
     hit = t["terminated"]
@@ -287,7 +287,7 @@ def test_training_env_switches_d_coll_at_the_phase_boundary(stored_transitions):
 # ------------------------------------------------------------------ schedules and curriculum, configs/paper.yaml
 @pytest.fixture(scope="module")
 def paper_learner():
-    return Learner(load_config(ROOT / "configs" / "paper.yaml"))
+    return DQNLearner(load_config(ROOT / "configs" / "paper.yaml"))
 
 
 def test_epsilon_and_beta_follow_the_episode_count(paper_learner):

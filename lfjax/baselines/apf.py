@@ -6,9 +6,9 @@ import jax
 import jax.numpy as jnp
 
 from lfjax.env.actions import golden_ratio_actions
-from lfjax.env.env import ObsLayout
 from lfjax.env.kinematics import wrap_angle
 from lfjax.env.lidar import beam_offsets
+from lfjax.env.observation import ObsLayout
 
 
 class APFController:

@@ -16,6 +16,7 @@ from flax import struct
 
 from lfjax.env import geometry as geo
 from lfjax.env.faults import FaultParams, ramp_levels
+from lfjax.env.world import compose
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,10 +105,7 @@ def distribution(cfg: CurriculumConfig, episode: jax.Array, faults: FaultParams 
     the training fault levels (world.md §16; ignored unless the env config enables the fault model) and
     `channel` the per-episode channel sampler (world.md §17; None: the default channel)."""
     st = stage(cfg, episode)
-    base = stage_base(st)
-    if faults is not None:
-        if cfg.fault_ramp_episodes:
-            ramp = jnp.clip(jnp.asarray(episode, jnp.float32) / cfg.fault_ramp_episodes, 0.0, 1.0)
-            faults = ramp_levels(faults, ramp)
-        base = base.replace(faults=faults)
-    return geo.GeometryDistribution(base, st.strength, channel)
+    if faults is not None and cfg.fault_ramp_episodes:
+        ramp = jnp.clip(jnp.asarray(episode, jnp.float32) / cfg.fault_ramp_episodes, 0.0, 1.0)
+        faults = ramp_levels(faults, ramp)
+    return compose(stage_base(st), st.strength, faults, channel)

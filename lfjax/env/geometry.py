@@ -193,6 +193,8 @@ def sample_geometry(key: jax.Array, base: EnvParams, strength: jax.Array | float
 
 # Named evaluation geometries (world.md §12): (gap_width, door_width), always d_coll = 0.50.
 EVAL_WIDTHS = {"easy": (3.0, 2.0), "medium": (2.5, 1.5), "hard": (2.0, 1.0), "generalization": (2.0, 1.0)}
+GEOMETRIES = tuple(EVAL_WIDTHS)  # every named setting, the one list of their names
+SOLVED_GEOMETRIES = ("hard", "generalization")  # "solved": ≥ 99% greedy success on both (`lfjax.evaluate`)
 EVAL_D_COLL = 0.5
 
 

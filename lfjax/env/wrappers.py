@@ -25,8 +25,9 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from lfjax.env.env import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT, EnvState, LeaderFollowerEnv
+from lfjax.env.env import EnvState, LeaderFollowerEnv
 from lfjax.env.geometry import EnvParams, GeometryDistribution
+from lfjax.env.outcome import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
 
 
 class Wrapper:

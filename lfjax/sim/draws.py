@@ -13,7 +13,7 @@ import numpy as np
 from lfjax.env import geometry as geo
 
 SIM2SIM_KEY = 90_210
-GEOMETRIES = ("hard", "generalization")
+GEOMETRIES = geo.SOLVED_GEOMETRIES  # the settings the proving ground draws
 
 
 def draw_geometries(name: str, num_episodes: int, seed: int = 0) -> list[geo.EnvParams]:

@@ -19,8 +19,9 @@ from lfjax_runtime import LeaderPolicy
 import lfjax
 from lfjax.env import geometry as geo
 from lfjax.env.dynamics import DynamicsConfig
-from lfjax.env.env import OUTCOMES, LeaderFollowerEnv
+from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.faults import FaultConfig, as_fault_params
+from lfjax.env.outcome import OUTCOMES
 from lfjax.env.wrappers import FrameStack
 from lfjax.resources import repository_root
 from lfjax.sim.episode import EpisodeConfig, EpisodeResult, run_episode

@@ -8,7 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from lfjax.env import geometry as geo
-from lfjax.env.env import EnvConfig, start_chain
+from lfjax.env.chain import start_chain
+from lfjax.env.config import EnvConfig
 from lfjax.env.kinematics import wrap_angle
 
 

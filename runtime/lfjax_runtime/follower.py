@@ -94,7 +94,7 @@ class FollowerLaw:
 # ----------------------------------------------------------------------------------------------------------
 # The same law on the leader's path (lfjax's `leader` topology, docs/world.md §17)
 
-TRAIL_SPACING = 0.25  # × d_des between breadcrumbs, as lfjax.env.env.TRAIL_SPACING
+TRAIL_SPACING = 0.25  # × d_des between breadcrumbs, as lfjax.env.config.TRAIL_SPACING
 
 
 def point_along_path(points: Sequence[Sequence[float]], s: float) -> tuple[float, float]:

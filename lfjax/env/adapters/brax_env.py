@@ -37,16 +37,10 @@ from brax.envs import base as brax_base
 from flax import struct
 
 from lfjax.env import geometry as geo
-from lfjax.env.env import (
-    COLLISION_FOLLOWER,
-    COLLISION_LEADER,
-    COLLISION_ROBOTS,
-    SUCCESS,
-    TIMEOUT,
-    EnvConfig,
-    LeaderFollowerEnv,
-)
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.geometry import GeometrySpec, as_distribution
+from lfjax.env.outcome import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack, FrameStackState
 

@@ -36,8 +36,10 @@ import numpy as np
 from gymnasium import spaces
 
 from lfjax.env import geometry as geo
-from lfjax.env.env import OUTCOMES, EnvConfig, LeaderFollowerEnv
+from lfjax.env.config import EnvConfig
+from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.geometry import GeometrySpec, as_distribution
+from lfjax.env.outcome import OUTCOMES
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack
 

@@ -1,5 +1,5 @@
 """Parallel Q(λ) — PQN (Gallici et al. 2024, "Simplifying Deep Temporal Difference Learning") — on the
-leader–follower task, top to bottom, as a second learner beside `lfjax.train`'s DQN.
+leader–follower task, top to bottom, as a second learner beside `lfjax.learners.dqn` (`algorithm: pqn`).
 
     learner = PQNLearner(config)          # config.algorithm == "pqn"
     carry = learner.init(key)             # pure, one seed
@@ -26,13 +26,10 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
-from lfjax.agent.dqn import epsilon_greedy, linear_schedule
-from lfjax.agent.networks import QNetwork, network_from_config
 from lfjax.config import TrainConfig
-from lfjax.env import curriculum as cur
-from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
-from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
+from lfjax.env.wrappers import EpisodeStatsState
+from lfjax.learners.base import LearnerBase, LearnerCarry, epsilon_greedy, linear_schedule, reward_sums
 
 MEAN_UPDATE_METRICS = ("loss", "q_mean", "td_abs", "grad_norm")  # an iteration's update metrics: means over steps
 UPDATE_METRICS = (*MEAN_UPDATE_METRICS, "q_abs_max", "grad_norm_max")  # and maxima
@@ -46,16 +43,8 @@ class PQNTrainState:
 
 
 @struct.dataclass
-class PQNCarry:
-    """Everything one seed's PQN training needs; checkpointed whole."""
-
-    train: PQNTrainState
-    env_state: EpisodeStatsState  # batched over num_envs, with the episode bookkeeping
-    key: jax.Array
-    env_steps: jax.Array  # [] int32 transitions collected
-    finished: jax.Array  # [] bool: budget reached, the carry no longer changes
-
-    episodes = property(lambda self: self.env_state.episodes)  # [] int32; drives the curriculum
+class PQNCarry(LearnerCarry):
+    """Everything one seed's PQN training needs: the common fields alone (`train` a `PQNTrainState`)."""
 
 
 @struct.dataclass
@@ -100,17 +89,14 @@ def pqn_loss(params: dict, apply_fn, obs: jax.Array, action: jax.Array, target: 
                                      "td_abs": jnp.mean(jnp.abs(td))}
 
 
-class PQNLearner:
+class PQNLearner(LearnerBase):
     """The pure pieces of PQN training for one config: `init(key)`, `iteration(carry)`, `chunk(carry)`."""
 
+    budget_metric = "env_steps"  # the chunk metric that counts progress towards `budget`
+
     def __init__(self, config: TrainConfig):
-        if config.algorithm != "pqn":
-            raise ValueError(f"PQNLearner needs algorithm 'pqn', got {config.algorithm!r}")
+        super().__init__(config)
         p = config.pqn
-        self.config = config
-        self.env = make_training_env(config.env, config.frame_stack, config.num_envs, config.success_window)
-        self.network: QNetwork = network_from_config(config.agent, config.env.num_actions)
-        self.obs_dim = config.env.obs_dim * config.frame_stack
         self.rollout_size = config.num_envs * p.rollout_steps  # transitions per iteration
         self.num_iterations = math.ceil(p.total_env_steps / self.rollout_size)
         self.budget_env_steps = self.num_iterations * self.rollout_size
@@ -121,9 +107,6 @@ class PQNLearner:
         self.optimizer = optax.chain(optax.clip_by_global_norm(p.max_grad_norm), opt)
         self._lr = lr
 
-    # -- what the host loop reads -------------------------------------------------------------------------
-    budget_metric = "env_steps"  # the chunk metric that counts progress towards `budget`
-
     @property
     def budget(self) -> int:
         return self.budget_env_steps
@@ -133,16 +116,10 @@ class PQNLearner:
         p = self.config.pqn
         return linear_schedule(p.eps_start, p.eps_end, p.eps_decay_fraction * self.budget_env_steps, env_steps)
 
-    def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        c = self.config
-        return cur.distribution(c.curriculum, episodes, c.env.faults.params(), c.channel.distribution(c.env.tau_delay))
-
     # -- init ---------------------------------------------------------------------------------------------
     def init(self, key: jax.Array) -> PQNCarry:
-        k_net, k_env, key = jax.random.split(key, 3)
-        params = self.network.init(k_net, jnp.zeros((1, self.obs_dim), jnp.float32))
+        params, env_state, key = self.init_common(key)
         ts = PQNTrainState(params=params, opt_state=self.optimizer.init(params), updates=jnp.zeros((), jnp.int32))
-        env_state = self.env.reset(k_env, self.distribution(jnp.zeros((), jnp.int32)))
         return PQNCarry(train=ts, env_state=env_state, key=key, env_steps=jnp.zeros((), jnp.int32),
                         finished=jnp.zeros((), bool))
 
@@ -158,7 +135,7 @@ class PQNLearner:
             nxt = self.env.step(k_env, state, action, self.distribution(state.episodes))
             tr = Rollout(obs=obs, action=action, reward=nxt.reward, terminated=nxt.terminated,
                          ended=nxt.terminated | nxt.truncated, next_obs=nxt.info["final_obs"])
-            sums = {**nxt.step_sums, **{f"{k}_sum": jnp.sum(nxt.info[k]) for k in REWARD_TERMS}}
+            sums = {**nxt.step_sums, **reward_sums(nxt.info)}
             return nxt, (tr, sums)
 
         env_state, (traj, sums) = jax.lax.scan(one, env_state, jax.random.split(key, self.config.pqn.rollout_steps))
@@ -229,21 +206,12 @@ class PQNLearner:
         c, m = jax.lax.scan(lambda carry, _: self.iteration(carry), c, None, length=n_iter)
         live = m["live_steps"] > 0  # [n_iter]
         n_live = jnp.maximum(jnp.sum(live), 1)
-        steps = jnp.maximum(jnp.sum(m["live_steps"]), 1) * cfg.num_envs
-        out = {k: jnp.sum(m[k]) for k in (*EPISODE_METRICS, "live_steps")}
+        out = self.episode_summary(m)
         out["updated"] = jnp.sum(live) * cfg.pqn.epochs * cfg.pqn.minibatches
         for k in MEAN_UPDATE_METRICS:
             out[k] = jnp.sum(m[k]) / n_live
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
         out["grad_norm_max"] = jnp.max(m["grad_norm_max"])
-        out.update(formation_log(m["spacing_sq"], steps))
-        for k in REWARD_TERMS:
-            out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
-        st = cur.stage(cfg.curriculum, c.episodes)
-        out.update(
-            episodes=c.episodes, env_steps=c.env_steps, updates=c.train.updates, phase=st.phase,
-            gap_width=st.gap_width, door_width=st.door_width, strength=st.strength,
-            epsilon=self.epsilon(c.env_steps), lr=self._lr(c.train.updates),
-            **self.env.window_metrics(c.env_state), finished=c.finished,
-        )
+        out.update(self.progress_summary(c, c.episodes), epsilon=self.epsilon(c.env_steps),
+                   lr=self._lr(c.train.updates))
         return c, out

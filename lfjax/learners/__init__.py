@@ -1,9 +1,15 @@
-"""The learner protocol every training algorithm implements, and `make_learner(config)`.
+"""The learners side by side, and the registry that names them.
+
+    lfjax/learners/base.py   what every learner shares (env stack, network, next episode's world, init,
+                             ε-greedy, chunk metrics)
+    lfjax/learners/dqn.py    `algorithm: dqn`, the paper's Dueling Double DQN + PER
+    lfjax/learners/pqn.py    `algorithm: pqn`, parallel Q(λ)
 
 A learner is built from one `TrainConfig` and is pure: the host loop (`lfjax.experiment`) only ever calls
 `init` once, then `chunk` again and again, with logs, checkpoints and resume in between, the same for every
-algorithm. Adding an algorithm means one module implementing this protocol, an entry in `make_learner`,
-and a config.
+algorithm. Adding an algorithm is one module (a `LearnerBase` subclass implementing this protocol), one
+entry in `REGISTRY` (or `register(name, cls)` from outside the package) and one config naming it in
+`algorithm:`. A learner whose policy is a greedy `QNetwork` is saved, exported and evaluated like the others.
 
 Its carry is a pytree with, at least:
     train.params, train.updates   online network parameters; gradient steps so far
@@ -22,6 +28,8 @@ import jax
 
 from lfjax.agent.networks import QNetwork
 from lfjax.config import TrainConfig
+from lfjax.learners.dqn import DQNLearner
+from lfjax.learners.pqn import PQNLearner
 
 
 class Learner(Protocol):
@@ -37,15 +45,21 @@ class Learner(Protocol):
     def chunk(self, carry: Any) -> tuple[Any, dict]: ...
 
 
+REGISTRY: dict[str, type] = {"dqn": DQNLearner, "pqn": PQNLearner}  # `algorithm:` → learner class
+
+
+def register(name: str, cls: type) -> None:
+    """Add a learner under `name` (then `algorithm: <name>` builds it); a name already taken is refused."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f"a learner's name must be an identifier, got {name!r}")
+    if name in REGISTRY and REGISTRY[name] is not cls:
+        raise ValueError(f"learner {name!r} is already registered ({REGISTRY[name].__name__})")
+    REGISTRY[name] = cls
+
+
 def make_learner(config: TrainConfig) -> Learner:
     """The learner `config.algorithm` names."""
-    if config.algorithm == "pqn":
-        from lfjax.agent.pqn import PQNLearner
-
-        return PQNLearner(config)
-    from lfjax.train import Learner as DQNLearner
-
-    return DQNLearner(config)
+    return REGISTRY[config.algorithm](config)
 
 
 def make_train(config: TrainConfig):
@@ -63,4 +77,4 @@ def make_train(config: TrainConfig):
     return train
 
 
-__all__ = ["Learner", "make_learner", "make_train"]
+__all__ = ["REGISTRY", "DQNLearner", "Learner", "PQNLearner", "make_learner", "make_train", "register"]

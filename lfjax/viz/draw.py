@@ -1,34 +1,20 @@
-"""Drawing helpers for the leader–follower world (matplotlib), shared by `scripts/render_phases.py`,
-`scripts/rollout.py` and `notebooks/01_environment_tour.py`.
-
-    traj = rollout(LeaderFollowerEnv(), WaypointController(), params)   # one jitted episode → numpy
-    fig, ax = plt.subplots()
-    draw_world(ax, params)                      # walls, gap / door widths, goal
-    draw_trajectory(ax, traj)                   # dashed leader path, dotted follower path
-    draw_scene(ax, traj, 0, params, config)     # robots, heading arrows, LiDAR rays, virtual target, d_coll
-
-Nothing here is traced except the rollout; everything else takes concrete arrays. The module does not pick
-a matplotlib backend: scripts choose `Agg` before importing pyplot, notebooks use their inline backend.
-"""
+"""Top-down drawing of the world, the robots, the LiDAR and the paths on a matplotlib `Axes` (concrete
+arrays in, artists out; nothing here is traced)."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Callable
 from typing import Any
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Arc, Circle, Polygon
 
 from lfjax.env import geometry as geo
-from lfjax.env.curriculum import CurriculumConfig, sample_episode_params, stage
-from lfjax.env.env import OUTCOMES, EnvConfig, EnvState, LeaderFollowerEnv
+from lfjax.env.config import EnvConfig
 from lfjax.env.lidar import beam_offsets
+from lfjax.viz.trajectory import Trajectory
 
 COLORS = {
     "wall": "#222222",
@@ -40,127 +26,6 @@ COLORS = {
     "target": "#9467bd",
     "dim": "#555555",
 }
-
-# Fig. 2: the three curriculum phases, drawn at these global episode counts (phase 1, mid phase 2, phase 3).
-PHASE_EPISODES = (0, 20_000, 35_000)
-
-
-# --------------------------------------------------------------------------------------------------------
-# Rollouts (jitted) → numpy trajectories
-
-
-@dataclasses.dataclass
-class Trajectory:
-    """One episode as numpy arrays over T + 1 states (the reset state first, the final state last)."""
-
-    leader: np.ndarray  # [T+1, 3] (x, y, θ)
-    followers: np.ndarray  # [T+1, N, 3]
-    targets: np.ndarray  # [T+1, N, 2] each follower's virtual target on the step into this state (world.md §17)
-    ranges: np.ndarray  # [T+1, num_beams] LiDAR ranges in metres
-    lidar_min: np.ndarray  # [T+1]
-    follower_clearance: np.ndarray  # [T+1] follower centre to the nearest wall
-    actions: np.ndarray  # [T] action indices taken
-    outcome: str  # one of OUTCOMES ("running" if the step budget ran out before the episode ended)
-    steps: int  # T
-    dt: float
-    final_goal_distance: float
-
-    @property
-    def time(self) -> float:
-        return self.steps * self.dt
-
-    @property
-    def follower(self) -> np.ndarray:
-        """Follower 1's poses [T+1, 3]."""
-        return self.followers[:, 0]
-
-    @property
-    def target(self) -> np.ndarray:
-        """Follower 1's virtual target [T+1, 2]."""
-        return self.targets[:, 0]
-
-
-def virtual_target(state: EnvState, d_des: float) -> jax.Array:
-    """The point [2] follower 1 chases on its next step under the default fixed channel (delay tau_delay,
-    no loss; predecessor topology): `d_des` behind the leader pose of `tau_delay` steps ago (the oldest entry
-    of its link's delay ring buffer). For any channel and topology use `LeaderFollowerEnv.follower_targets`."""
-    length = state.delay_buffer.shape[-2]
-    delayed = state.delay_buffer[0, (state.delay_head + 1) % length]
-    return delayed[:2] - d_des * jnp.stack([jnp.cos(delayed[2]), jnp.sin(delayed[2])])
-
-
-def controller_policy(controller: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
-    """Wrap a privileged batch controller (`act_with_state(obs, env_state, params, key) -> [B]`) or a
-    single-frame learned policy (`act(obs) -> [B]`) as a one-env policy `(state, params, t, key) -> []`."""
-    add = lambda tree: jax.tree_util.tree_map(lambda x: jnp.asarray(x)[None], tree)  # noqa: E731
-    if hasattr(controller, "act_with_state"):
-        return lambda s, p, t, k: controller.act_with_state(s.obs[None], add(s), add(p), k)[0]
-    if int(getattr(controller, "frame_stack", 1)) != 1:
-        raise ValueError("viz rollouts feed single frames: use a controller with frame_stack == 1")
-    return lambda s, p, t, k: controller.act(s.obs[None])[0]
-
-
-def action_sequence_policy(actions: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
-    """A policy that plays a fixed sequence of action indices (the last one repeats after the end)."""
-    seq = jnp.asarray(actions, jnp.int32)
-    return lambda s, p, t, k: seq[jnp.minimum(t, seq.shape[0] - 1)]
-
-
-def make_rollout(env: LeaderFollowerEnv, policy: Any, num_steps: int | None = None) -> Callable[..., Trajectory]:
-    """A jitted single-episode rollout `fn(params, key=None) -> Trajectory`. `policy` is a controller (see
-    `controller_policy`) or a function `(state, params, t, key) -> action`. The scan runs `num_steps`
-    (default: the env's episode limit) steps and freezes the state once the episode has ended; the
-    returned arrays are cut at the end of the episode. Compiled once, reused for every geometry."""
-    cfg = env.config
-    n = cfg.max_steps if num_steps is None else int(num_steps)
-    act = policy if not (hasattr(policy, "act_with_state") or hasattr(policy, "act")) else controller_policy(policy)
-
-    def record(s: EnvState) -> dict[str, jax.Array]:
-        return {
-            "leader": s.leader, "followers": s.follower, "targets": env.follower_targets(s),
-            "ranges": s.obs[cfg.obs_layout.lidar] * cfg.max_range, "lidar_min": s.info["lidar_min"],
-            "follower_clearance": s.info["follower_clearance"],
-            "outcome": s.info["outcome"], "goal_distance": s.info["goal_distance"],
-        }
-
-    @jax.jit
-    def run(params: geo.EnvParams, key: jax.Array) -> tuple[dict[str, jax.Array], dict[str, jax.Array]]:
-        params = geo.as_arrays(params)
-        s0 = env.reset(key, params)
-
-        def body(carry, t):
-            s, done, k = carry
-            k, k_act, k_env = jax.random.split(k, 3)
-            a = act(s, params, t, k_act)
-            s1 = env.step(k_env, s, a, params)
-            s1 = jax.tree_util.tree_map(lambda old, new: jnp.where(done, old, new), s, s1)
-            done1 = done | s1.terminated | s1.truncated
-            return (s1, done1, k), (record(s1) | {"action": a, "done": done1})
-
-        _, out = jax.lax.scan(body, (s0, jnp.zeros((), bool), key), jnp.arange(n))
-        return record(s0), out
-
-    def fn(params: geo.EnvParams, key: jax.Array | None = None) -> Trajectory:
-        key = jax.random.PRNGKey(0) if key is None else key
-        first, out = jax.device_get(run(params, key))
-        done = np.asarray(out["done"])
-        steps = int(np.argmax(done)) + 1 if done.any() else n
-        cat = lambda name: np.concatenate([np.asarray(first[name])[None], np.asarray(out[name])[:steps]])  # noqa: E731
-        outcome = int(out["outcome"][steps - 1])
-        return Trajectory(
-            leader=cat("leader"), followers=cat("followers"), targets=cat("targets"), ranges=cat("ranges"),
-            lidar_min=cat("lidar_min"), follower_clearance=cat("follower_clearance"),
-            actions=np.asarray(out["action"][:steps]), outcome=OUTCOMES[outcome],
-            steps=steps, dt=cfg.dt, final_goal_distance=float(out["goal_distance"][steps - 1]),
-        )
-
-    return fn
-
-
-def rollout(env: LeaderFollowerEnv, policy: Any, params: geo.EnvParams, key: jax.Array | None = None,
-            num_steps: int | None = None) -> Trajectory:
-    """One episode of `policy` on `params` (compiles each call; keep `make_rollout`'s function to reuse it)."""
-    return make_rollout(env, policy, num_steps)(params, key)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -222,7 +87,6 @@ def draw_world(ax: Axes, params: geo.EnvParams, *, annotate: bool = True, wall_l
         ax.text(goal[0], goal[1] + 0.32, "goal", fontsize=fontsize, ha="center", va="bottom",
                 color=COLORS["goal"], zorder=7, clip_on=True)
     setup_axes(ax, ticks=ticks)
-
 
 # --------------------------------------------------------------------------------------------------------
 # Robots, LiDAR, trajectories
@@ -370,70 +234,3 @@ def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config
                 fontsize=fontsize, color=COLORS["dim"], ha="right" if nx < 0 else "left", va="center",
                 rotation=0, zorder=10)
     return out
-
-
-# --------------------------------------------------------------------------------------------------------
-# Fig. 2: the three curriculum phases
-
-
-def phase_params(key: jax.Array, cfg: CurriculumConfig | None = None,
-                 episodes: tuple[int, ...] = PHASE_EPISODES) -> list[tuple[int, Any, geo.EnvParams]]:
-    """(episode, stage, geometry) per phase: `sample_episode_params` under `stage(cfg, episode)`, one key each."""
-    cfg = CurriculumConfig() if cfg is None else cfg
-    keys = jax.random.split(key, len(episodes))
-    out = []
-    for k, ep in zip(keys, episodes, strict=True):
-        st = stage(cfg, ep)
-        out.append((ep, st, sample_episode_params(k, st)))
-    return out
-
-
-def phase_title(episode: int, st: Any) -> str:
-    phase, strength = int(st.phase), float(st.strength)
-    rand = {1: "no randomisation", 3: "full randomisation"}.get(phase, f"randomisation λ = {strength:.2f}")
-    return f"Phase {phase} (episode {episode:,}): {rand}"
-
-
-def plot_phases(key: jax.Array | None = None, *, controller: Any = None, config: EnvConfig | None = None,
-                cfg: CurriculumConfig | None = None, episodes: tuple[int, ...] = PHASE_EPISODES,
-                figsize: tuple[float, float] = (13.5, 5.0),
-                run: Callable[..., Trajectory] | None = None) -> tuple[Any, list[dict[str, Any]]]:
-    """The paper's Fig. 2: a 1×N panel of the world in each curriculum phase, with the waypoint controller's
-    leader path per panel. `run` (a `make_rollout` function over `config`) reuses an already compiled
-    rollout. Returns (figure, per-panel summaries)."""
-    import matplotlib.pyplot as plt  # here, so importing lfjax.viz never selects a backend
-
-    from lfjax.baselines.waypoint import WaypointController
-
-    key = jax.random.PRNGKey(2) if key is None else key
-    config = EnvConfig() if config is None else config
-    controller = WaypointController() if controller is None else controller
-    if run is None:
-        run = make_rollout(LeaderFollowerEnv(config), controller)
-    panels = phase_params(key, cfg, episodes)
-    fig, axes = plt.subplots(1, len(panels), figsize=figsize, squeeze=False)
-    summaries = []
-    for ax, (ep, st, params) in zip(axes[0], panels, strict=True):
-        traj = run(params)
-        draw_world(ax, params)
-        draw_trajectory(ax, traj)
-        draw_scene(ax, traj, 0, params, config, d_des=True)
-        ax.set_title(phase_title(ep, st), fontsize=9)
-        p = param_floats(params)
-        result = (f"waypoint controller: {traj.outcome.replace('_', ' ')} in {traj.time:.1f} s\n"
-                  f"min LiDAR on the way {traj.lidar_min[1:].min():.2f} m")
-        ax.text(0.3, 7.7, result, fontsize=7, va="top", ha="left", color=COLORS["leader"],
-                bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.8", "alpha": 0.9}, zorder=11)
-        summaries.append({"episode": ep, "phase": int(st.phase), "strength": float(st.strength), **p,
-                          "outcome": traj.outcome, "time": traj.time, "lidar_min": float(traj.lidar_min[1:].min())})
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    handles += [plt.Line2D([], [], color=COLORS["beam"], lw=0.8, marker="o", ms=2.5, label="LiDAR rays (21, ±60°)"),
-                plt.Line2D([], [], color=COLORS["d_coll"], lw=1.6, ls=(0, (2, 1.2)), label="$d_{coll}$ margin"),
-                plt.Line2D([], [], color=COLORS["goal"], marker="*", ms=9, mec="k", mew=0.5, ls="none", label="goal")]
-    labels = [h.get_label() for h in handles]
-    fig.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8, frameon=False,
-               bbox_to_anchor=(0.5, 0.0))
-    fig.suptitle("Leader (L) and follower (F) at the start pose; F trails at $d_{des}$ = 0.90 m "
-                 "behind the leader's pose of $\\tau$ = 4 steps ago", fontsize=10)
-    fig.tight_layout(rect=(0, 0.05, 1, 0.97))
-    return fig, summaries

@@ -1,7 +1,7 @@
-"""The whole learner, top to bottom: Dueling Double DQN + PER + frame stacking on the curriculum, as one
-`jax.lax.scan` over vector steps, `vmap`-pable over seeds.
+"""The paper's learner, top to bottom: Dueling Double DQN + PER + frame stacking on the curriculum, as one
+`jax.lax.scan` over vector steps, `vmap`-pable over seeds (`algorithm: dqn`).
 
-    learner = Learner(config)                # or lfjax.learner.make_learner(config), for any algorithm
+    learner = DQNLearner(config)             # or lfjax.learners.make_learner(config), for any algorithm
     carry, metrics = learner.chunk(learner.init(key))   # pure; jax.vmap over seeds
 
 One vector step (all inside the scan carry, nothing decided in Python):
@@ -9,39 +9,83 @@ One vector step (all inside the scan carry, nothing decided in Python):
     12 env steps with auto-reset (new geometry drawn from the stage) → replay add (at max priority) →
     PER sample → Double-DQN update (Huber × importance weights, Adam, clip) → priority update →
     soft target update. The episode bookkeeping is the env stack's (`wrappers.EpisodeStats`).
-The host-side loop (chunks, logs, checkpoints, resume) lives in `lfjax.experiment`; `lfjax.learner.make_train`
-runs any learner to its budget in one program.
+The update: (Double-)Q targets, Huber loss weighted by importance weights, Adam with global-norm clipping,
+soft (Polyak) or hard target updates; ε and β decay linearly over episodes.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 import optax
 from flax import struct
 
-from lfjax.agent.dqn import TrainState, dqn_loss, epsilon_greedy, linear_schedule, make_optimizer, update_target
-from lfjax.agent.networks import QNetwork, network_from_config
-from lfjax.agent.replay import NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
+from lfjax.agent.replay import Batch, NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
 from lfjax.config import TrainConfig
-from lfjax.env import curriculum as cur
-from lfjax.env.geometry import GeometryDistribution
-from lfjax.env.reward import REWARD_TERMS
-from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
+from lfjax.learners.base import LearnerBase, LearnerCarry, epsilon_greedy, linear_schedule, reward_sums
+
+UPDATE_METRICS = ("loss", "q_mean", "q_abs_max", "td_abs", "grad_norm", "is_weight_min")
 
 
 @struct.dataclass
-class Carry:
-    """Everything one seed's training needs; checkpointed whole."""
+class TrainState:
+    params: dict
+    target_params: dict
+    opt_state: optax.OptState
+    updates: jax.Array  # [] int32, gradient updates so far
 
-    train: TrainState
+
+def make_optimizer(lr: float, max_grad_norm: float) -> optax.GradientTransformation:
+    return optax.chain(optax.clip_by_global_norm(max_grad_norm), optax.adam(lr))
+
+
+def td_targets(q_next_online: jax.Array, q_next_target: jax.Array, reward: jax.Array, discount: jax.Array,
+               gamma: float, double_q: bool) -> jax.Array:
+    """y = r + γ·d·Q_target(s', a*) with a* = argmax Q_online(s') (Double-Q) or argmax Q_target(s') → [B]."""
+    a_star = jnp.argmax(q_next_online if double_q else q_next_target, axis=-1)  # [B]
+    q_star = jnp.take_along_axis(q_next_target, a_star[:, None], axis=-1)[:, 0]
+    return reward + gamma * discount * q_star
+
+
+def dqn_loss(params: dict, target_params: dict, batch: Batch, weights: jax.Array, apply_fn: Callable,
+             gamma: float, double_q: bool, huber_delta: float, one_online_pass: bool = False) -> tuple[jax.Array, dict]:
+    """Importance-weighted Huber loss on the TD error → (loss, aux with td [B] and Q statistics).
+
+    `one_online_pass` runs the online network once over [s; s′] (2B rows) instead of twice over B
+    (Double-Q only): the same values up to float summation order, measured in `scripts/bench_train.py`."""
+    if double_q and one_online_pass:
+        b = batch.obs.shape[0]
+        both = apply_fn(params, jnp.concatenate([batch.obs, batch.next_obs], 0))  # [2B, A]
+        q, q_next_online = both[:b], both[b:]
+        q_next_target = apply_fn(target_params, batch.next_obs)  # [B, A]
+    else:
+        q = apply_fn(params, batch.obs)  # [B, A]
+        q_next_target = apply_fn(target_params, batch.next_obs)  # [B, A]
+        q_next_online = apply_fn(params, batch.next_obs) if double_q else q_next_target
+    y = jax.lax.stop_gradient(td_targets(q_next_online, q_next_target, batch.reward, batch.discount, gamma, double_q))
+    q_taken = jnp.take_along_axis(q, batch.action[:, None], axis=-1)[:, 0]  # [B]
+    td = y - q_taken
+    loss = jnp.mean(weights * optax.huber_loss(td, delta=huber_delta))
+    return loss, {"td": td, "q_mean": jnp.mean(q_taken), "q_abs_max": jnp.max(jnp.abs(q))}
+
+
+def update_target(ts: TrainState, mode: str, tau: float, hard_every: int) -> TrainState:
+    """Soft: θ' ← τθ + (1−τ)θ' every update. Hard: θ' ← θ every `hard_every` updates."""
+    if mode == "soft":
+        target = optax.incremental_update(ts.params, ts.target_params, tau)
+    else:
+        copy = (ts.updates % hard_every) == 0
+        target = jax.tree_util.tree_map(lambda p, t: jnp.where(copy, p, t), ts.params, ts.target_params)
+    return ts.replace(target_params=target)
+
+
+@struct.dataclass
+class DQNCarry(LearnerCarry):
+    """Everything one seed's DQN training needs: the common fields (`train` a `TrainState`) and the replay."""
+
     replay: ReplayState
-    env_state: EpisodeStatsState  # batched over num_envs, with the episode bookkeeping
-    key: jax.Array
-    env_steps: jax.Array  # [] int32 transitions collected
-    finished: jax.Array  # [] bool: budget reached, the carry no longer changes
-
-    episodes = property(lambda self: self.env_state.episodes)  # [] int32; drives the curriculum
 
 
 def make_replay(config: TrainConfig) -> UniformReplay | NStepReplay:
@@ -54,19 +98,15 @@ def make_replay(config: TrainConfig) -> UniformReplay | NStepReplay:
     return base if r.n_step == 1 else NStepReplay(base, r.n_step, config.num_envs, config.agent.gamma)
 
 
-class Learner:
-    """The pure pieces of training for one config: `init(key)`, `step(carry)`, `chunk(carry)`."""
+class DQNLearner(LearnerBase):
+    """The pure pieces of DQN training for one config: `init(key)`, `step(carry)`, `chunk(carry)`."""
+
+    budget_metric = "episodes"  # the chunk metric that counts progress towards `budget`
 
     def __init__(self, config: TrainConfig):
-        self.config = config
-        self.env = make_training_env(config.env, config.frame_stack, config.num_envs, config.success_window)
-        self.network: QNetwork = network_from_config(config.agent, config.env.num_actions)
+        super().__init__(config)
         self.replay = make_replay(config)
         self.optimizer = make_optimizer(config.agent.lr, config.agent.max_grad_norm)
-        self.obs_dim = config.env.obs_dim * config.frame_stack
-
-    # -- what the host loop reads -------------------------------------------------------------------------
-    budget_metric = "episodes"  # the chunk metric that counts progress towards `budget`
 
     @property
     def budget(self) -> int:
@@ -81,18 +121,12 @@ class Learner:
         r = self.config.replay
         return linear_schedule(r.beta_start, r.beta_end, self.config.episodes, episodes)
 
-    def distribution(self, episodes: jax.Array) -> GeometryDistribution:
-        c = self.config
-        return cur.distribution(c.curriculum, episodes, c.env.faults.params(), c.channel.distribution(c.env.tau_delay))
-
     # -- init ---------------------------------------------------------------------------------------------
-    def init(self, key: jax.Array) -> Carry:
-        k_net, k_env, key = jax.random.split(key, 3)
-        params = self.network.init(k_net, jnp.zeros((1, self.obs_dim), jnp.float32))
+    def init(self, key: jax.Array) -> DQNCarry:
+        params, env_state, key = self.init_common(key)
         ts = TrainState(params=params, target_params=params, opt_state=self.optimizer.init(params),
                         updates=jnp.zeros((), jnp.int32))
-        env_state = self.env.reset(k_env, self.distribution(jnp.zeros((), jnp.int32)))
-        return Carry(train=ts, replay=self.replay.init(), env_state=env_state, key=key,
+        return DQNCarry(train=ts, replay=self.replay.init(), env_state=env_state, key=key,
                      env_steps=jnp.zeros((), jnp.int32), finished=jnp.zeros((), bool))
 
     # -- one gradient update ------------------------------------------------------------------------------
@@ -120,7 +154,7 @@ class Learner:
 
         def skip(ts: TrainState) -> tuple[TrainState, jax.Array, jax.Array, dict]:
             zero = jnp.zeros((), jnp.float32)
-            metrics = dict.fromkeys(("loss", "q_mean", "q_abs_max", "td_abs", "grad_norm", "is_weight_min"), zero)
+            metrics = dict.fromkeys(UPDATE_METRICS, zero)
             # Slot `capacity` is out of range: the priority scatter below drops it (no buffer copy).
             return ts, jnp.full((b,), self.replay.capacity, jnp.int32), jnp.zeros((b,), jnp.float32), metrics
 
@@ -130,7 +164,7 @@ class Learner:
         return ts, replay, metrics
 
     # -- one vector step ----------------------------------------------------------------------------------
-    def step(self, c: Carry) -> tuple[Carry, dict]:
+    def step(self, c: DQNCarry) -> tuple[DQNCarry, dict]:
         cfg = self.config
         live = ~c.finished
         key, k_act, k_env, k_upd = jax.random.split(c.key, 4)
@@ -154,10 +188,10 @@ class Learner:
             **{k: jnp.where(live, v, 0) for k, v in nxt.step_sums.items()},  # a finished seed's env stood still
             "updated": ready.astype(jnp.int32),
             "live_steps": live.astype(jnp.int32),
-            **{f"{k}_sum": jnp.where(live, jnp.sum(nxt.info[k]), 0.0) for k in REWARD_TERMS},
+            **{k: jnp.where(live, v, 0.0) for k, v in reward_sums(nxt.info).items()},
             **upd_metrics,
         }
-        new = Carry(
+        new = DQNCarry(
             train=ts, replay=replay, env_state=nxt,
             key=jnp.where(live, key, c.key),
             env_steps=c.env_steps + live * cfg.num_envs,
@@ -166,27 +200,18 @@ class Learner:
         return new, metrics
 
     # -- one compiled chunk -------------------------------------------------------------------------------
-    def chunk(self, c: Carry) -> tuple[Carry, dict]:
+    def chunk(self, c: DQNCarry) -> tuple[DQNCarry, dict]:
         """`chunk_steps` vector steps in one scan → (carry, metrics aggregated over the chunk)."""
         c, m = jax.lax.scan(lambda carry, _: self.step(carry), c, None, length=self.config.chunk_steps)
         n_upd = jnp.maximum(jnp.sum(m["updated"]), 1)
-        steps = jnp.maximum(jnp.sum(m["live_steps"]), 1) * self.config.num_envs
-        out = {k: jnp.sum(m[k]) for k in (*EPISODE_METRICS, "updated", "live_steps")}
+        out = self.episode_summary(m, extra=("updated",))
         for k in ("loss", "q_mean", "td_abs", "grad_norm"):
             out[k] = jnp.sum(m[k]) / n_upd
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
         out["grad_norm_max"] = jnp.max(m["grad_norm"])
         out["is_weight_min"] = jnp.min(jnp.where(m["updated"] > 0, m["is_weight_min"], 1.0))
-        out.update(formation_log(m["spacing_sq"], steps))
-        for k in REWARD_TERMS:
-            out[k] = jnp.sum(m[f"{k}_sum"]) / steps  # mean per env step
         # The stage of the last episode trained (not of the next one): a run that ends at a phase boundary logs the
         # phase it trained in.
-        st = cur.stage(self.config.curriculum, jnp.minimum(c.episodes, self.config.episodes - 1))
-        out.update(
-            episodes=c.episodes, env_steps=c.env_steps, updates=c.train.updates, phase=st.phase,
-            gap_width=st.gap_width, door_width=st.door_width, strength=st.strength,
-            epsilon=self.epsilon(c.episodes), beta=self.beta(c.episodes),
-            **self.env.window_metrics(c.env_state), finished=c.finished,
-        )
+        out.update(self.progress_summary(c, jnp.minimum(c.episodes, self.config.episodes - 1)),
+                   epsilon=self.epsilon(c.episodes), beta=self.beta(c.episodes))
         return c, out

@@ -1,0 +1,118 @@
+"""`EnvConfig`: everything about the world that fixes shapes or is constant over training (world.md §2–18),
+validated up front. What varies per episode is `EnvParams` (`lfjax.env.geometry`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from lfjax.env import dynamics as dyn
+from lfjax.env import faults as flt
+from lfjax.env.actions import ACTION_TABLES
+from lfjax.env.observation import ObsLayout
+from lfjax.env.reward import RewardConfig
+
+MAX_FOLLOWERS = 8
+TOPOLOGIES = ("leader", "predecessor")
+SUCCESS_MODES = ("leader", "platoon")
+FOLLOWER_OBS = ("first", "first_and_last")
+TRAIL_SPACING = 0.25  # × d_des, breadcrumb spacing of the leader topology's received path
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """Everything that fixes shapes or is constant over training (units m, s, rad)."""
+
+    dt: float = 0.1
+    max_steps: int = 500
+    num_beams: int = 21
+    fov: float = 2 * math.pi / 3
+    max_range: float = 3.0
+    body_radius: float = 0.25
+    goal_radius: float = 0.30
+    d_des: float = 0.90
+    tau_delay: int = 4  # the delay buffer's size − 1: the bound on EnvParams.delay_max
+    k_vp: float = 0.8
+    k_vd: float = 0.1
+    k_wp: float = 1.4
+    k_wd: float = 0.1
+    follower_v_max: float = 0.45
+    follower_omega_max: float = 1.0
+    action_table: str = "golden_ratio"
+    collision_mode: str = "lidar"  # "lidar": min LiDAR < d_coll or a body touches; "body": bodies only
+    target_mode: str = "milestones"  # "milestones": gap → door → goal; "goal": the final goal only
+    obs_pos_scale: float = 8.0  # target errors and distance are divided by this (the world size)
+    obs_dlf_scale: float = 2.0  # leader–follower distance is divided by this
+    reward: RewardConfig = dataclasses.field(default_factory=RewardConfig)
+    # Platoons (world.md §17)
+    num_followers: int = 1  # N followers in a chain behind the leader
+    follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
+    success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
+    follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
+    velocity_obs: bool = False  # + 2 per frame: the leader's executed (v, ω) as odometry measures it (§18)
+    faults: flt.FaultConfig = dataclasses.field(default_factory=flt.FaultConfig)  # world.md §16; off by default
+    dynamics: dyn.DynamicsConfig = dataclasses.field(default_factory=dyn.DynamicsConfig)  # world.md §18; off
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    @property
+    def obs_layout(self) -> ObsLayout:
+        """The frame layout of this config (`lfjax.env.observation`)."""
+        return ObsLayout(self.num_beams, self.follower_obs, self.velocity_obs)
+
+    @property
+    def obs_dim(self) -> int:
+        return self.obs_layout.dim
+
+    @property
+    def num_actions(self) -> int:
+        return 40
+
+    @property
+    def trail_length(self) -> int:
+        """Breadcrumbs per follower in the leader topology (enough for N·d_des of path), 0 otherwise."""
+        return int(math.ceil(self.num_followers / TRAIL_SPACING)) + 2 if self.follower_topology == "leader" else 0
+
+    def validate(self) -> None:
+        """Raise `ValueError` naming the field and its allowed range."""
+
+        def need(name: str, ok: bool, allowed: str) -> None:
+            if not ok:
+                raise ValueError(f"EnvConfig.{name} must be {allowed}, got {getattr(self, name)!r}")
+
+        def pos(name: str) -> None:
+            v = getattr(self, name)
+            need(name, isinstance(v, (int, float)) and math.isfinite(v) and v > 0, "in (0, inf)")
+
+        def nonneg(name: str) -> None:
+            v = getattr(self, name)
+            need(name, isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, "in [0, inf)")
+
+        for name in ("dt", "max_range", "body_radius", "goal_radius", "d_des", "follower_v_max",
+                     "follower_omega_max", "obs_pos_scale", "obs_dlf_scale"):
+            pos(name)
+        for name in ("k_vp", "k_vd", "k_wp", "k_wd"):
+            nonneg(name)
+        need("max_steps", isinstance(self.max_steps, int) and self.max_steps >= 1, "an int in [1, inf)")
+        need("num_beams", isinstance(self.num_beams, int) and self.num_beams >= 1, "an int in [1, inf)")
+        need("tau_delay", isinstance(self.tau_delay, int) and self.tau_delay >= 0, "an int in [0, inf)")
+        need("fov", isinstance(self.fov, (int, float)) and 0 < self.fov <= 2 * math.pi, "in (0, 2π]")
+        need("action_table", self.action_table in ACTION_TABLES, f"one of {sorted(ACTION_TABLES)}")
+        need("collision_mode", self.collision_mode in ("lidar", "body"), "one of ['body', 'lidar']")
+        need("target_mode", self.target_mode in ("milestones", "goal"), "one of ['goal', 'milestones']")
+        need("num_followers", isinstance(self.num_followers, int) and not isinstance(self.num_followers, bool)
+             and 1 <= self.num_followers <= MAX_FOLLOWERS, f"an int in [1, {MAX_FOLLOWERS}]")
+        need("follower_topology", self.follower_topology in TOPOLOGIES, f"one of {sorted(TOPOLOGIES)}")
+        need("success_mode", self.success_mode in SUCCESS_MODES, f"one of {sorted(SUCCESS_MODES)}")
+        need("follower_obs", self.follower_obs in FOLLOWER_OBS, f"one of {sorted(FOLLOWER_OBS)}")
+        need("velocity_obs", isinstance(self.velocity_obs, bool), "a bool")
+        if not isinstance(self.reward, RewardConfig):
+            raise ValueError(f"EnvConfig.reward must be a RewardConfig, got {type(self.reward).__name__}")
+        self.reward.validate()
+        if not isinstance(self.faults, flt.FaultConfig):
+            raise ValueError(f"EnvConfig.faults must be a FaultConfig, got {type(self.faults).__name__}")
+        if not isinstance(self.dynamics, dyn.DynamicsConfig):
+            raise ValueError(f"EnvConfig.dynamics must be a DynamicsConfig, got {type(self.dynamics).__name__}")
+        self.dynamics.check_lag(self.dt)
