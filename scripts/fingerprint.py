@@ -34,6 +34,7 @@ from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.learners import make_learner
 from lfjax.policy import Policy
+from lfjax.provenance import stamp
 
 TINY_PQN = {"num_envs": 16, "chunk_steps": 64, "agent": {"hidden": 32, "head_hidden": 16},
             "pqn": {"rollout_steps": 32, "minibatches": 4, "total_env_steps": 100_000}}
@@ -149,9 +150,10 @@ def main(argv: list[str] | None = None) -> int:
     hashes.update(evaluate_cases(carries))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(hashes, indent=1) + "\n")
+        record = {**stamp("python scripts/fingerprint.py " + " ".join(argv or sys.argv[1:])), "hashes": hashes}
+        args.out.write_text(json.dumps(record, indent=1) + "\n")
     if args.compare:
-        before = json.loads(args.compare.read_text())
+        before = json.loads(args.compare.read_text())["hashes"]
         diff = sorted(k for k in before.keys() | hashes.keys() if before.get(k) != hashes.get(k))
         for k in diff:
             print(f"DIFFERENT {k}: {before.get(k, '-')[:16]} -> {hashes.get(k, '-')[:16]}")
