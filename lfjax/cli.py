@@ -86,9 +86,9 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
         if args.print_config:
             import yaml
 
-            from lfjax.config import to_dict
+            from lfjax.learners import config_record
 
-            print(yaml.safe_dump(to_dict(config), sort_keys=False), end="")
+            print(yaml.safe_dump(config_record(config), sort_keys=False), end="")
             return 0
         from lfjax.experiment import TrainingDiverged, parse_seeds, run_experiment
 

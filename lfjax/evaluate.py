@@ -20,6 +20,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from flax import struct
 
 from lfjax.env import geometry as geo
 from lfjax.env.actions import ACTION_TABLES, golden_ratio_actions, uniform_actions
@@ -91,11 +92,16 @@ _TRACES = [0]  # how many rollout programs have been traced (the compile-cache t
 
 
 @functools.lru_cache(maxsize=32)
-def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_config: EnvConfig, num_episodes: int
-                      ) -> Callable:
+def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_config: EnvConfig, num_episodes: int,
+                      record_steps: int = 0) -> Callable:
     """One jitted rollout per (policy architecture, frame stack, env config, episode count); the policy's
     parameters, the geometry distribution and the keys are its arguments. `act` rides along uncompared:
-    within one key every `act` computes the same function of its arguments."""
+    within one key every `act` computes the same function of its arguments.
+
+    `record_steps` > 0 records: exactly that many steps run (a scan, not a while-loop, so the trace has one
+    shape) and the result adds "states", the bare env's state before the first step and after each (leaves
+    [record_steps + 1, n, ...]), and "actions" [record_steps, n]. The per-episode values are the same as the
+    while-loop's: a step after an episode's end changes none of them."""
     del policy_key  # only the cache compares it
     with jax.ensure_compile_time_eval():  # the env's constant tables stay concrete if called under a trace
         env = FrameStack(LeaderFollowerEnv(env_config), frame_stack)
@@ -106,43 +112,64 @@ def _compiled_rollout(policy_key: Any, act: Callable, frame_stack: int, env_conf
         _TRACES[0] += 1  # runs at trace time only
         params = jax.vmap(dist.sample)(jax.random.split(geo_key, n))
         state = jax.vmap(env.reset)(jax.random.split(geo_key, n), params)
-        carry0 = dict(
-            state=state, t=jnp.zeros((), jnp.int32), key=act_key,
-            done=jnp.zeros((n,), bool), outcome=jnp.zeros((n,), jnp.int32),
-            steps=jnp.zeros((n,), jnp.int32), final_distance=state.info["goal_distance"],
-            ret=jnp.zeros((n,), jnp.float32),
-            spacing_sq=jnp.zeros((n, env_config.num_followers), jnp.float32),  # Σ_t e_i(t)² per episode
-            spacing_max=jnp.zeros((n, env_config.num_followers), jnp.float32),
-            follower_collided=jnp.zeros((n, env_config.num_followers), bool),
-        )
+        carry0 = _start_tally(state, act_key, n, env_config.num_followers)
 
         def cond(c):
             return (c["t"] < env_config.max_steps) & ~jnp.all(c["done"])
 
-        def body(c):
-            k, k_act = jax.random.split(c["key"])
-            a = act(policy_params, c["state"].obs, c["state"], params, k_act)
-            # One env key per episode (the channel's draws, the faults); the shared k stays the act/loop stream.
-            s = jax.vmap(env.step)(jax.random.split(k, n), c["state"], a, params)
-            live = ~c["done"]
-            ended = live & (s.terminated | s.truncated)
-            e = s.info["spacing_error"]  # [n, N]
-            return dict(
-                state=s, t=c["t"] + 1, key=k, done=c["done"] | ended,
-                outcome=jnp.where(ended, s.info["outcome"], c["outcome"]),
-                steps=c["steps"] + live.astype(jnp.int32),
-                final_distance=jnp.where(live, s.info["goal_distance"], c["final_distance"]),
-                ret=c["ret"] + jnp.where(live, s.reward, 0.0),
-                spacing_sq=c["spacing_sq"] + jnp.where(live[:, None], e * e, 0.0),
-                spacing_max=jnp.maximum(c["spacing_max"], jnp.where(live[:, None], e, 0.0)),
-                follower_collided=jnp.where(ended[:, None], s.info["follower_collided"], c["follower_collided"]),
-            )
+        def advance(c):
+            return _advance(env, act, policy_params, params, c)
 
-        c = jax.lax.while_loop(cond, body, carry0)
         keep = ("outcome", "steps", "final_distance", "ret", "spacing_sq", "spacing_max", "follower_collided")
-        return {k: c[k] for k in keep} | {"params": params}
+        if not record_steps:
+            c = jax.lax.while_loop(cond, lambda c: advance(c)[0], carry0)
+            return {k: c[k] for k in keep} | {"params": params}
+
+        def record(c, _):
+            c, a = advance(c)
+            return c, (c["state"].inner, a)
+
+        c, (states, actions) = jax.lax.scan(record, carry0, length=record_steps)
+        states = jax.tree_util.tree_map(lambda s0, s: jnp.concatenate([s0[None], s]), state.inner, states)
+        return {k: c[k] for k in keep} | {"params": params, "states": states, "actions": actions}
 
     return run
+
+
+def _start_tally(state: Any, act_key: jax.Array, n: int, num_followers: int) -> dict:
+    """The rollout's loop carry at reset: the n envs' state, the step, the key and each episode's tallies."""
+    return dict(
+        state=state, t=jnp.zeros((), jnp.int32), key=act_key,
+        done=jnp.zeros((n,), bool), outcome=jnp.zeros((n,), jnp.int32),
+        steps=jnp.zeros((n,), jnp.int32), final_distance=state.info["goal_distance"],
+        ret=jnp.zeros((n,), jnp.float32),
+        spacing_sq=jnp.zeros((n, num_followers), jnp.float32),  # Σ_t e_i(t)² per episode
+        spacing_max=jnp.zeros((n, num_followers), jnp.float32),
+        follower_collided=jnp.zeros((n, num_followers), bool),
+    )
+
+
+def _advance(env: FrameStack, act: Callable, policy_params: Any, params: geo.EnvParams, c: dict
+             ) -> tuple[dict, jax.Array]:
+    """One greedy step of every env; an episode's tallies stop at its end → (carry, actions [n])."""
+    n = c["done"].shape[0]
+    k, k_act = jax.random.split(c["key"])
+    a = act(policy_params, c["state"].obs, c["state"], params, k_act)
+    # One env key per episode (the channel's draws, the faults); the shared k stays the act/loop stream.
+    s = jax.vmap(env.step)(jax.random.split(k, n), c["state"], a, params)
+    live = ~c["done"]
+    ended = live & (s.terminated | s.truncated)
+    e = s.info["spacing_error"]  # [n, N]
+    return dict(
+        state=s, t=c["t"] + 1, key=k, done=c["done"] | ended,
+        outcome=jnp.where(ended, s.info["outcome"], c["outcome"]),
+        steps=c["steps"] + live.astype(jnp.int32),
+        final_distance=jnp.where(live, s.info["goal_distance"], c["final_distance"]),
+        ret=c["ret"] + jnp.where(live, s.reward, 0.0),
+        spacing_sq=c["spacing_sq"] + jnp.where(live[:, None], e * e, 0.0),
+        spacing_max=jnp.maximum(c["spacing_max"], jnp.where(live[:, None], e, 0.0)),
+        follower_collided=jnp.where(ended[:, None], s.info["follower_collided"], c["follower_collided"]),
+    ), a
 
 
 class _Uncompared:
@@ -171,6 +198,43 @@ def rollout_episodes(
     run = _compiled_rollout(policy_key, _Uncompared(act), frame_stack, env_config, num_episodes)
     geo_key, act_key = jax.random.split(key)
     return run(policy_params, dist, geo_key, act_key)
+
+
+@struct.dataclass
+class _Exactly:
+    """A geometry distribution of one geometry, with no start jitter: every episode on exactly `params`."""
+
+    params: geo.EnvParams
+
+    def sample(self, key: jax.Array) -> geo.EnvParams:
+        del key
+        return self.params
+
+
+def record_episode(policy: Any, params: geo.EnvParams, key: jax.Array | None = None,
+                   env_config: EnvConfig | None = None, num_steps: int | None = None) -> dict[str, Any]:
+    """One episode of `policy` on exactly `params` (no start jitter: the geometry as given), every step kept.
+
+    Returns `rollout_episodes`' per-episode values of that episode as scalars ("outcome", "steps",
+    "final_distance", "ret", ...), "states": the bare env's `EnvState` before the first step and after each
+    (leaves [num_steps + 1, ...]) and "actions" [num_steps]. `num_steps` (default: the episode limit) steps
+    always run; the states after the episode's end (at "steps") are the env stepping on. `env_config`
+    (default: the policy's, as in `evaluate`) is used as given. `key` (default PRNGKey(0)) drives the policy,
+    the channel, the faults and the dynamics. Compiled once per policy architecture (a controller: per
+    object), frame stack, env config and num_steps; the geometry and the key are arguments."""
+    if env_config is None:
+        env_config = getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
+    n = env_config.max_steps if num_steps is None else int(num_steps)
+    if n < 1:
+        raise ValueError(f"num_steps must be an int in [1, inf), got {num_steps!r}")
+    policy_key, act, policy_params = _policy_program(policy)
+    run = _compiled_rollout(policy_key, _Uncompared(act), int(getattr(policy, "frame_stack", 1)), env_config, 1, n)
+    geo_key, act_key = jax.random.split(jax.random.PRNGKey(0) if key is None else key)
+    out = run(policy_params, _Exactly(geo.as_arrays(params)), geo_key, act_key)
+    first = lambda tree: jax.tree_util.tree_map(lambda x: x[0], tree)  # noqa: E731  (the one episode)
+    per_step = lambda tree: jax.tree_util.tree_map(lambda x: x[:, 0], tree)  # noqa: E731
+    return {k: first(v) for k, v in out.items() if k not in ("states", "actions")} | {
+        "states": per_step(out["states"]), "actions": per_step(out["actions"])}
 
 
 @functools.lru_cache(maxsize=16)

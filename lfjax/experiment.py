@@ -33,8 +33,8 @@ import numpy as np
 import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from lfjax.config import TrainConfig, config_diff, from_dict, to_dict
-from lfjax.learners import Learner, make_learner
+from lfjax.config import TrainConfig, config_diff, from_dict
+from lfjax.learners import Learner, config_record, make_learner
 from lfjax.monitor import LOG_FILE, TensorBoardWriter, pack_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import git_commit, host_cpu, stamp
@@ -143,7 +143,7 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
             raise ValueError(f"--resume: {str(out_dir)!r} holds no run (no {RUN_FILE})")
         stored = json.loads(run_file.read_text())
         # Parsed first, so a field added to the config since the run started compares at its default.
-        diff = _training_diff(to_dict(from_dict(stored["config"])), to_dict(config))
+        diff = _training_diff(config_record(from_dict(stored["config"])), config_record(config))
         if diff:
             raise ValueError("--resume: the config differs from the checkpoint's in: " + "; ".join(diff))
         if stored["seeds"] != seeds:
@@ -154,7 +154,8 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
         return
     if run_file.exists():
         stored = json.loads(run_file.read_text())
-        same = not _training_diff(stored.get("config", {}), to_dict(config)) and stored.get("seeds") == seeds
+        same = stored.get("seeds") == seeds and not _training_diff(
+            config_record(from_dict(stored.get("config", {}))), config_record(config))
         what = "this run (use --resume to continue it)" if same else "a different run"
         raise ValueError(f"--out {str(out_dir)!r} already holds {what}")
     if out_dir.exists() and any(out_dir.iterdir()):
@@ -297,10 +298,10 @@ def _start(out_dir: Path, config: TrainConfig, seeds: list[int], learner: Learne
                                                "cpu": host_cpu(), "command": command, "time": time.ctime()})
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
-        meta = {"config": to_dict(config), "seeds": seeds, "git_commit": git_commit(), "command": command,
+        meta = {"config": config_record(config), "seeds": seeds, "git_commit": git_commit(), "command": command,
                 "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "cpu": host_cpu(),
                 "started": time.ctime()}
-        (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
+        (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(config_record(config), sort_keys=False))
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
         carry = init(keys)
     return carry, chunk

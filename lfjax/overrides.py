@@ -1,5 +1,5 @@
 """Typed `key.path=value` overrides of a `TrainConfig` (`lfjax train --set`), and the check that refuses an
-override of a field the config's learner does not read, naming the field to set instead."""
+override of a field the config's learner does not read (its `ignored`), naming the field to set instead."""
 
 from __future__ import annotations
 
@@ -59,16 +59,6 @@ def parse_overrides(items: list[str]) -> dict:
     return out
 
 
-# Fields each learner does not read, and what to set instead (None: the learner has no such knob).
-IGNORED_BY = {
-    "pqn": {"episodes": "pqn.total_env_steps", "replay": None, "exploration": "pqn.eps_start / pqn.eps_end / "
-            "pqn.eps_decay_fraction", "agent.lr": "pqn.lr", "agent.max_grad_norm": "pqn.max_grad_norm",
-            "agent.double_q": None, "agent.huber_delta": None, "agent.target_update": None, "agent.tau": None,
-            "agent.hard_update_every": None},
-    "dqn": {"pqn": None},
-}
-
-
 def _leaves(d: dict, prefix: str = "") -> list[str]:
     return [x for k, v in d.items() for x in (_leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [prefix + k])]
 
@@ -76,7 +66,9 @@ def _leaves(d: dict, prefix: str = "") -> list[str]:
 def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, str] | None = None) -> None:
     """Refuse an override of a field the config's learner ignores, naming the field to set instead.
     `flags` maps a dotted field to the command-line flag that set it (for the message)."""
-    ignored = IGNORED_BY.get(config.algorithm, {})
+    from lfjax.learners import REGISTRY  # here: the learners import the config
+
+    ignored = REGISTRY[config.algorithm].ignored
     for leaf in _leaves(overrides):
         hit = next((k for k in ignored if leaf == k or leaf.startswith(k + ".")), None)
         if hit is None:
@@ -87,4 +79,4 @@ def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, 
         raise ValueError(f"{what} is not used by the {config.algorithm!r} learner ({config.name}){hint}")
 
 
-__all__ = ["IGNORED_BY", "check_overrides_used", "parse_overrides"]
+__all__ = ["check_overrides_used", "parse_overrides"]

@@ -111,3 +111,32 @@ def test_evaluate_many_equals_one_evaluation_per_policy():
     assert many[0] != many[1]  # seed 4 fails Easy; seed 0 does not
     with np.testing.assert_raises_regex(ValueError, "one architecture"):
         evaluate_many([pols[0], _policy(0)], "hard", 4)
+
+
+def test_record_episode_is_the_env_stepped_by_hand():
+    """The evaluator's recording rollout (what viz draws) holds the states of reset + step, key for key."""
+    import numpy as np
+
+    from lfjax.env import geometry as geo
+    from lfjax.env.env import LeaderFollowerEnv
+    from lfjax.evaluate import record_episode
+    from lfjax.viz import StepPolicy, action_sequence_policy
+
+    seq = np.repeat(np.arange(0, 40, 7), 5).astype(np.int32)  # [30]
+    params = geo.fixed_geometry(delay_min=1, packet_loss=0.3)  # the channel's draws use the per-step keys
+    rec = record_episode(StepPolicy(action_sequence_policy(seq)), params, num_steps=len(seq))
+    env = LeaderFollowerEnv()
+    key = jax.random.PRNGKey(0)
+    geo_key, act_key = jax.random.split(key)
+    s = env.reset(jax.random.split(geo_key, 1)[0], geo.as_arrays(params))
+    assert np.allclose(rec["states"].leader[0], s.leader)
+    k = act_key
+    for t in range(len(seq)):
+        k, _ = jax.random.split(k)
+        s = env.step(jax.random.split(k, 1)[0], s, jnp.int32(seq[t]), geo.as_arrays(params))
+        # float32 noise apart (op by op here, compiled and vmapped there): the same states
+        for got, want in ((rec["states"].leader[t + 1], s.leader), (rec["states"].follower[t + 1], s.follower),
+                          (rec["states"].obs[t + 1], s.obs)):
+            assert np.allclose(got, want, atol=1e-4), t
+        assert np.array_equal(rec["states"].received_step[t + 1], s.received_step), t
+    assert np.array_equal(rec["actions"], seq)

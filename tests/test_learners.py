@@ -115,3 +115,22 @@ def test_a_run_recorded_before_label_and_group_existed_is_the_same_run(tmp_path)
     (tmp_path / RUN_FILE).write_text(json.dumps({"config": old, "seeds": [0]}))
     with pytest.raises(ValueError, match="already holds this run"):
         prepare_out_dir(tmp_path, config, [0], resume=False)
+
+
+def test_a_learner_s_config_record_holds_only_what_it_reads(tmp_path):
+    import json
+
+    from lfjax.config import from_dict, to_dict
+    from lfjax.experiment import RUN_FILE, prepare_out_dir
+    from lfjax.learners import config_record
+
+    pqn = config_record(load_config("pqn"))
+    assert "replay" not in pqn and "exploration" not in pqn and "episodes" not in pqn and "lr" not in pqn["agent"]
+    assert pqn["pqn"]["lr"] == 3e-4 and pqn["agent"]["hidden"] == 256
+    assert "pqn" not in config_record(load_config("paper")) and "replay" in config_record(load_config("paper"))
+    assert config_record(from_dict(pqn)) == pqn  # read back, the same record
+    # a run recorded with every field (before records left ignored fields out) is still the same run
+    full = to_dict(load_config("pqn", {"replay": {"capacity": 5000}}))
+    (tmp_path / RUN_FILE).write_text(json.dumps({"config": full, "seeds": [0]}))
+    with pytest.raises(ValueError, match="already holds this run"):
+        prepare_out_dir(tmp_path, load_config("pqn"), [0], resume=False)

@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import jax
 
 from lfjax.agent.networks import QNetwork
-from lfjax.config import TrainConfig
+from lfjax.config import TrainConfig, to_dict
 from lfjax.learners.dqn import DQNLearner
 from lfjax.learners.pqn import PQNLearner
 
@@ -62,6 +62,23 @@ def make_learner(config: TrainConfig) -> Learner:
     return REGISTRY[config.algorithm](config)
 
 
+def config_record(config: TrainConfig) -> dict:
+    """The config as its learner reads it: `to_dict` less the fields the learner `ignored` (a PQN config holds
+    no replay section). What a run writes to `config.yaml` and `run.json` and `--print-config` shows;
+    `from_dict` reads it back (an absent field takes its default, which the learner does not read)."""
+    return _without(to_dict(config), REGISTRY[config.algorithm].ignored)
+
+
+def _without(d: dict, dotted: Any, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        name = prefix + k
+        if name in dotted:
+            continue
+        out[k] = _without(v, dotted, name + ".") if isinstance(v, dict) else v
+    return out
+
+
 def make_train(config: TrainConfig):
     """`train(key) -> carry`: a pure function that trains one seed to its budget, for any learner.
 
@@ -77,4 +94,4 @@ def make_train(config: TrainConfig):
     return train
 
 
-__all__ = ["REGISTRY", "DQNLearner", "Learner", "PQNLearner", "make_learner", "make_train", "register"]
+__all__ = ["REGISTRY", "DQNLearner", "Learner", "PQNLearner", "config_record", "make_learner", "make_train", "register"]

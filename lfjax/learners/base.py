@@ -58,6 +58,9 @@ class LearnerBase:
     `init` and `chunk` (the `lfjax.learners.Learner` protocol)."""
 
     budget_metric = "env_steps"  # the chunk metric that counts progress towards `budget`
+    # Config fields (dotted; a section covers its fields) this learner does not read, each with what to set
+    # instead (None: it has no such knob): `--set` refuses them, a run's config record leaves them out.
+    ignored: dict[str, str | None] = {}
 
     def __init__(self, config: TrainConfig):
         self.config = config

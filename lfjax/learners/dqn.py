@@ -102,6 +102,7 @@ class DQNLearner(LearnerBase):
     """The pure pieces of DQN training for one config: `init(key)`, `step(carry)`, `chunk(carry)`."""
 
     budget_metric = "episodes"  # the chunk metric that counts progress towards `budget`
+    ignored = {"pqn": None}
 
     def __init__(self, config: TrainConfig):
         super().__init__(config)

@@ -93,6 +93,10 @@ class PQNLearner(LearnerBase):
     """The pure pieces of PQN training for one config: `init(key)`, `iteration(carry)`, `chunk(carry)`."""
 
     budget_metric = "env_steps"  # the chunk metric that counts progress towards `budget`
+    ignored = {"episodes": "pqn.total_env_steps", "replay": None,
+               "exploration": "pqn.eps_start / pqn.eps_end / pqn.eps_decay_fraction", "agent.lr": "pqn.lr",
+               "agent.max_grad_norm": "pqn.max_grad_norm", "agent.double_q": None, "agent.huber_delta": None,
+               "agent.target_update": None, "agent.tau": None, "agent.hard_update_every": None}
 
     def __init__(self, config: TrainConfig):
         super().__init__(config)

@@ -28,11 +28,11 @@ from lfjax.viz.draw import (
     world_segments,
 )
 from lfjax.viz.phases import PHASE_EPISODES, phase_params, phase_title, plot_phases
-from lfjax.viz.trajectory import Trajectory, action_sequence_policy, controller_policy, make_rollout, rollout, virtual_target
+from lfjax.viz.trajectory import StepPolicy, Trajectory, action_sequence_policy, make_rollout, rollout
 
 __all__ = [
     "COLORS", "PHASE_EPISODES", "LidarArtist", "RobotArtist", "Trajectory", "action_sequence_policy", "arrow_polygon",
-    "beam_segments", "controller_policy", "draw_d_coll", "draw_scene", "draw_trajectory", "draw_world",
+    "beam_segments", "StepPolicy", "draw_d_coll", "draw_scene", "draw_trajectory", "draw_world",
     "make_rollout", "param_floats", "phase_params", "phase_title", "plot_phases", "rollout", "setup_axes",
-    "virtual_target", "world_segments",
+    "world_segments",
 ]

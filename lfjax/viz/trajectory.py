@@ -1,8 +1,5 @@
-"""One episode of a policy in the bare env, recorded state by state (a jitted scan) → a numpy `Trajectory`.
-
-This is a second rollout engine beside `lfjax.evaluate`'s (which keeps per-episode summaries only): it is the
-one module to shrink to a call of the evaluator once the evaluator can record per-step states.
-"""
+"""One episode of a policy recorded state by state → a numpy `Trajectory`, on the evaluator's rollout
+(`lfjax.evaluate.record_episode`): the same engine that scores policies draws them."""
 
 from __future__ import annotations
 
@@ -17,6 +14,7 @@ import numpy as np
 from lfjax.env import geometry as geo
 from lfjax.env.env import EnvState, LeaderFollowerEnv
 from lfjax.env.outcome import OUTCOMES
+from lfjax.evaluate import record_episode
 
 
 @dataclasses.dataclass
@@ -50,78 +48,46 @@ class Trajectory:
         return self.targets[:, 0]
 
 
-def virtual_target(state: EnvState, d_des: float) -> jax.Array:
-    """The point [2] follower 1 chases on its next step under the default fixed channel (delay tau_delay,
-    no loss; predecessor topology): `d_des` behind the leader pose of `tau_delay` steps ago (the oldest entry
-    of its link's delay ring buffer). For any channel and topology use `LeaderFollowerEnv.follower_targets`."""
-    length = state.delay_buffer.shape[-2]
-    delayed = state.delay_buffer[0, (state.delay_head + 1) % length]
-    return delayed[:2] - d_des * jnp.stack([jnp.cos(delayed[2]), jnp.sin(delayed[2])])
-
-
-def controller_policy(controller: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
-    """Wrap a privileged batch controller (`act_with_state(obs, env_state, params, key) -> [B]`) or a
-    single-frame learned policy (`act(obs) -> [B]`) as a one-env policy `(state, params, t, key) -> []`."""
-    add = lambda tree: jax.tree_util.tree_map(lambda x: jnp.asarray(x)[None], tree)  # noqa: E731
-    if hasattr(controller, "act_with_state"):
-        return lambda s, p, t, k: controller.act_with_state(s.obs[None], add(s), add(p), k)[0]
-    if int(getattr(controller, "frame_stack", 1)) != 1:
-        raise ValueError("viz rollouts feed single frames: use a controller with frame_stack == 1")
-    return lambda s, p, t, k: controller.act(s.obs[None])[0]
-
-
 def action_sequence_policy(actions: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
     """A policy that plays a fixed sequence of action indices (the last one repeats after the end)."""
     seq = jnp.asarray(actions, jnp.int32)
     return lambda s, p, t, k: seq[jnp.minimum(t, seq.shape[0] - 1)]
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class StepPolicy:
+    """A one-env policy function `(state, params, t, key) -> action` as the evaluator's privileged-policy
+    interface (`act_with_state(obs, env_state, params, key) -> [B]`); t is the state's step count."""
+
+    fn: Callable
+    privileged = True
+    frame_stack = 1
+
+    def act_with_state(self, obs: jax.Array, state: Any, params: Any, key: jax.Array) -> jax.Array:
+        keys = jax.random.split(key, obs.shape[0])
+        return jax.vmap(lambda s, p, k: self.fn(s, p, s.step_count, k))(state, params, keys)
+
+
 def make_rollout(env: LeaderFollowerEnv, policy: Any, num_steps: int | None = None) -> Callable[..., Trajectory]:
-    """A jitted single-episode rollout `fn(params, key=None) -> Trajectory`. `policy` is a controller (see
-    `controller_policy`) or a function `(state, params, t, key) -> action`. The scan runs `num_steps`
-    (default: the env's episode limit) steps and freezes the state once the episode has ended; the
-    returned arrays are cut at the end of the episode. Compiled once, reused for every geometry."""
+    """A single-episode rollout `fn(params, key=None) -> Trajectory` on the evaluator's recording rollout."""
     cfg = env.config
     n = cfg.max_steps if num_steps is None else int(num_steps)
-    act = policy if not (hasattr(policy, "act_with_state") or hasattr(policy, "act")) else controller_policy(policy)
+    if not (hasattr(policy, "act_with_state") or hasattr(policy, "act")):
+        policy = StepPolicy(policy)
+    # What a Trajectory holds beyond the state's own leaves, computed over all steps in one jitted call.
+    derived = jax.jit(lambda s: (jax.vmap(env.follower_targets)(s), s.obs[:, cfg.obs_layout.lidar] * cfg.max_range))
 
-    def record(s: EnvState) -> dict[str, jax.Array]:
-        return {
-            "leader": s.leader, "followers": s.follower, "targets": env.follower_targets(s),
-            "ranges": s.obs[cfg.obs_layout.lidar] * cfg.max_range, "lidar_min": s.info["lidar_min"],
-            "follower_clearance": s.info["follower_clearance"],
-            "outcome": s.info["outcome"], "goal_distance": s.info["goal_distance"],
-        }
-
-    @jax.jit
-    def run(params: geo.EnvParams, key: jax.Array) -> tuple[dict[str, jax.Array], dict[str, jax.Array]]:
-        params = geo.as_arrays(params)
-        s0 = env.reset(key, params)
-
-        def body(carry, t):
-            s, done, k = carry
-            k, k_act, k_env = jax.random.split(k, 3)
-            a = act(s, params, t, k_act)
-            s1 = env.step(k_env, s, a, params)
-            s1 = jax.tree_util.tree_map(lambda old, new: jnp.where(done, old, new), s, s1)
-            done1 = done | s1.terminated | s1.truncated
-            return (s1, done1, k), (record(s1) | {"action": a, "done": done1})
-
-        _, out = jax.lax.scan(body, (s0, jnp.zeros((), bool), key), jnp.arange(n))
-        return record(s0), out
-
-    def fn(params: geo.EnvParams, key: jax.Array | None = None) -> Trajectory:
-        key = jax.random.PRNGKey(0) if key is None else key
-        first, out = jax.device_get(run(params, key))
-        done = np.asarray(out["done"])
-        steps = int(np.argmax(done)) + 1 if done.any() else n
-        cat = lambda name: np.concatenate([np.asarray(first[name])[None], np.asarray(out[name])[:steps]])  # noqa: E731
-        outcome = int(out["outcome"][steps - 1])
+    def fn(params: Any, key: jax.Array | None = None) -> Trajectory:
+        rec = record_episode(policy, params, key, env_config=cfg, num_steps=n)
+        s, steps = rec["states"], int(rec["steps"])
+        targets, ranges = derived(s)
+        cut = lambda x: np.asarray(x)[: steps + 1]  # noqa: E731
         return Trajectory(
-            leader=cat("leader"), followers=cat("followers"), targets=cat("targets"), ranges=cat("ranges"),
-            lidar_min=cat("lidar_min"), follower_clearance=cat("follower_clearance"),
-            actions=np.asarray(out["action"][:steps]), outcome=OUTCOMES[outcome],
-            steps=steps, dt=cfg.dt, final_goal_distance=float(out["goal_distance"][steps - 1]),
+            leader=cut(s.leader), followers=cut(s.follower), targets=cut(targets),
+            ranges=cut(ranges), lidar_min=cut(s.info["lidar_min"]),
+            follower_clearance=cut(s.info["follower_clearance"]), actions=np.asarray(rec["actions"])[:steps],
+            outcome=OUTCOMES[int(rec["outcome"])], steps=steps, dt=cfg.dt,
+            final_goal_distance=float(rec["final_distance"]),
         )
 
     return fn
