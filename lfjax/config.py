@@ -88,13 +88,16 @@ class ChannelConfig:
     delay_min: tuple[int, int] = (4, 4)  # inclusive range of an episode's delay_min, steps (≤ env.tau_delay)
     delay_max: tuple[int, int] = (4, 4)  # an episode's delay_max = max(delay_min, a draw from this range)
     packet_loss: tuple[float, float] = (0.0, 0.0)  # inclusive range of an episode's packet-loss probability
+    # inclusive range of an episode's mean loss-burst length, messages ((0, 0): independent losses; else within
+    # [1, 100], and env.bursts must be on)
+    burst_length: tuple[float, float] = (0.0, 0.0)
 
     def distribution(self, tau_delay: int) -> ChannelDistribution | None:
         """The sampler, or None when off (the sampler then computes exactly what it did before)."""
         if not self.randomise:
             return None
         return ChannelDistribution.make(tuple(self.delay_min), tuple(self.delay_max), tuple(self.packet_loss),
-                                        tau_delay=tau_delay)
+                                        tau_delay=tau_delay, burst_length=tuple(self.burst_length))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,9 +191,13 @@ def validate(cfg: TrainConfig) -> None:
         _fail("channel.randomise", "a bool", cfg.channel.randomise)
     c = cfg.channel
     try:  # the ranges are checked even when off, so a config never carries an invalid one
-        ChannelDistribution.make(tuple(c.delay_min), tuple(c.delay_max), tuple(c.packet_loss), cfg.env.tau_delay)
+        ChannelDistribution.make(tuple(c.delay_min), tuple(c.delay_max), tuple(c.packet_loss), cfg.env.tau_delay,
+                                 tuple(c.burst_length))
     except (ValueError, TypeError) as err:
         raise ValueError(f"channel: {err}") from None
+    if tuple(c.burst_length) != (0, 0) and not cfg.env.bursts:
+        _fail("channel.burst_length", "(0, 0) unless env.bursts is true (the burst chain is compiled only then)",
+              c.burst_length)
     if not isinstance(cfg.label, str):
         _fail("label", "a str", cfg.label)
     if not isinstance(cfg.group, str):

@@ -10,6 +10,7 @@ policy compiles once per (N, topology, success mode) and reuses that program for
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -27,9 +28,11 @@ ROW_METRICS = ("success_rate", "success_ci95", "collision_rate", "collision_lead
 
 
 def channel_distribution(geometry: str, packet_loss: float = 0.0, delay_min: int = 4, delay_max: int = 4,
-                         tau_delay: int = 4) -> geo.GeometryDistribution:
-    """The named evaluation geometry's distribution (`easy|medium|hard|generalization`) with this channel."""
-    channel = {"delay_min": delay_min, "delay_max": delay_max, "packet_loss": packet_loss}
+                         tau_delay: int = 4, burst_length: float = 0.0) -> geo.GeometryDistribution:
+    """The named evaluation geometry's distribution (`easy|medium|hard|generalization`) with this channel
+    (losses in bursts of mean `burst_length` messages, which needs `EnvConfig.bursts`; 0: independent)."""
+    channel = {"delay_min": delay_min, "delay_max": delay_max, "packet_loss": packet_loss,
+               "burst_length": burst_length}
     return world_distribution(geometry, channel=channel, tau_delay=tau_delay)
 
 
@@ -43,28 +46,30 @@ def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SO
                  num_followers: Iterable[int] = range(1, 7), packet_losses: Iterable[float] = (0.0, 0.1, 0.3),
                  topologies: Iterable[str] = ("predecessor", "leader"),
                  success_modes: Iterable[str] = ("leader", "platoon"), num_episodes: int = 200,
-                 key: jax.Array | None = None, progress: Any = None) -> list[dict[str, Any]]:
+                 key: jax.Array | None = None, progress: Any = None,
+                 burst_lengths: Iterable[float] = (0.0,)) -> list[dict[str, Any]]:
     """Evaluate every policy in every cell → one row per cell: the cell's coordinates and `ROW_METRICS`.
-    Every cell uses the same evaluation key (common random numbers across cells)."""
+    Every cell uses the same evaluation key (common random numbers across cells). `burst_lengths` > 0 loses
+    each cell's `packet_loss` in bursts of that mean length (Gilbert–Elliott, world.md §17); a lossless cell
+    is run once, at 0."""
     import lfjax.evaluate  # noqa: F401  (registers the module)
 
     ev = sys.modules["lfjax.evaluate"]
     rows = []
-    for name, policy in policies.items():
-        base = base_env_config(policy)
-        for n in num_followers:
-            for topology in topologies:
-                for mode in success_modes:
-                    cfg = dataclasses.replace(base, num_followers=int(n), follower_topology=topology,
-                                              success_mode=mode)
-                    for geometry in geometries:
-                        for loss in packet_losses:
-                            dist = channel_distribution(geometry, float(loss), tau_delay=cfg.tau_delay)
-                            m = ev.evaluate(policy, dist, num_episodes=num_episodes, key=key, env_config=cfg)
-                            row = {"policy": name, "geometry": geometry, "num_followers": int(n),
-                                   "packet_loss": float(loss), "topology": topology, "success_mode": mode}
-                            row.update({k: m[k] for k in ROW_METRICS})
-                            rows.append(row)
-                            if progress is not None:
-                                progress(row)
+    cells = itertools.product(policies.items(), num_followers, topologies, success_modes, geometries,
+                              packet_losses, burst_lengths)
+    for (name, policy), n, topology, mode, geometry, loss, burst in cells:
+        if burst > 0 and loss == 0:
+            continue
+        # the burst chain is compiled only where it is used: burst-free cells run today's program
+        cfg = dataclasses.replace(base_env_config(policy), num_followers=int(n), follower_topology=topology,
+                                  success_mode=mode, bursts=burst > 0)
+        dist = channel_distribution(geometry, float(loss), tau_delay=cfg.tau_delay, burst_length=float(burst))
+        m = ev.evaluate(policy, dist, num_episodes=num_episodes, key=key, env_config=cfg)
+        row = {"policy": name, "geometry": geometry, "num_followers": int(n), "packet_loss": float(loss),
+               "burst_length": float(burst), "topology": topology, "success_mode": mode}
+        row.update({k: m[k] for k in ROW_METRICS})
+        rows.append(row)
+        if progress is not None:
+            progress(row)
     return rows

@@ -64,11 +64,16 @@ ENV_CASES = {
 STEPS = 200
 
 
+NEW_FIELDS: set[str] = set()  # --new-field: leaves of fields added since the file compared against, left out
+
+
 def tree_hash(tree) -> str:
     """SHA-256 over (path, dtype, shape, bytes) of every leaf, in path order: a moved field, a renamed class or
     a reordered dataclass leaves it unchanged; a renamed field or any changed bit does not."""
     h = hashlib.sha256()
     leaves, _ = jax.tree_util.tree_flatten_with_path(jax.device_get(tree))
+    leaves = [(p, x) for p, x in leaves if not any(getattr(k, "name", getattr(k, "key", None)) in NEW_FIELDS
+                                                   for k in p)]
     for path, leaf in sorted(leaves, key=lambda x: jax.tree_util.keystr(x[0])):
         a = np.ascontiguousarray(leaf)
         h.update(f"{jax.tree_util.keystr(path)}|{a.dtype}|{a.shape}|".encode())
@@ -144,7 +149,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, help="write the hashes here (JSON)")
     ap.add_argument("--compare", type=Path, help="compare with an earlier file; exit 1 on any difference")
+    ap.add_argument("--new-field", action="append", default=[], metavar="NAME",
+                    help="leave out the leaves of a field added since (every other bit must still match)")
     args = ap.parse_args(argv)
+    NEW_FIELDS.update(args.new_field)
     hashes, carries = train_cases()
     hashes.update(env_cases())
     hashes.update(evaluate_cases(carries))

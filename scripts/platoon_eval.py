@@ -39,7 +39,20 @@ def _load(spec: str):
     return name, lfjax.load_policy(file)
 
 
-CELL = ("geometry", "num_followers", "packet_loss", "topology", "success_mode")  # a row's coordinates
+CELL = ("geometry", "num_followers", "packet_loss", "burst_length", "topology", "success_mode")  # a row's coordinates
+
+
+def _coord(r: dict, k: str):
+    return r.get(k, 0.0) if k == "burst_length" else r[k]  # grids made before bursts existed have none
+
+
+def channel_of(r: dict) -> tuple[float, float]:
+    """(packet loss, mean burst length; 0: independent losses) of a row."""
+    return r["packet_loss"], r.get("burst_length", 0.0)
+
+
+def channel_label(ch: tuple[float, float]) -> str:
+    return f"loss {ch[0]:g}" + (f" in bursts of {ch[1]:g}" if ch[1] else "")
 
 
 def pool_seeds(rows: list[dict]) -> list[dict]:
@@ -50,14 +63,14 @@ def pool_seeds(rows: list[dict]) -> list[dict]:
     for r in rows:
         variant, _, seed = r["policy"].rpartition("/")
         name = variant if variant and seed.startswith("seed") else r["policy"]
-        groups.setdefault((name, *(r[k] for k in CELL)), []).append(r)
+        groups.setdefault((name, *(_coord(r, k) for k in CELL)), []).append(r)
     out = []
     for (name, *_), rs in groups.items():
         if len(rs) == 1 and rs[0]["policy"] == name:
             out.append(rs[0])
             continue
         gains = [r["string_gain_max"] for r in rs if r.get("string_gain_max") is not None]
-        out.append({**{k: rs[0][k] for k in CELL}, "policy": f"{name} ({len(rs)} seed{'s' * (len(rs) > 1)})",
+        out.append({**{k: _coord(rs[0], k) for k in CELL}, "policy": f"{name} ({len(rs)} seed{'s' * (len(rs) > 1)})",
                     "success_rate": sum(r["success_rate"] for r in rs) / len(rs),
                     "string_gain_max": sum(gains) / len(gains) if gains else None})
     return out
@@ -66,10 +79,10 @@ def pool_seeds(rows: list[dict]) -> list[dict]:
 def table(rows: list[dict], geometry: str = "hard") -> str:
     """Markdown: per policy, topology and N, success (leader mode / platoon mode) at each packet loss, and the
     largest string gain (platoon mode, no loss; ≤ 1: string-stable)."""
-    losses = sorted({r["packet_loss"] for r in rows})
-    cell = {(r["policy"], r["topology"], r["num_followers"], r["success_mode"], r["packet_loss"]): r
+    losses = sorted({channel_of(r) for r in rows})
+    cell = {(r["policy"], r["topology"], r["num_followers"], r["success_mode"], channel_of(r)): r
             for r in rows if r["geometry"] == geometry}
-    head = ("| policy | topology | N | " + " | ".join(f"success % loss {x:g}: leader / platoon" for x in losses)
+    head = ("| policy | topology | N | " + " | ".join(f"success % {channel_label(x)}: leader / platoon" for x in losses)
             + " | string gain max (platoon, loss 0) |")
     out = [head, "|" + "---|" * (4 + len(losses))]
     keys = sorted({k[:3] for k in cell}, key=lambda k: (list(dict.fromkeys(r["policy"] for r in rows)).index(k[0]), k[1], k[2]))
@@ -135,6 +148,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--geometry", nargs="+", default=["hard", "generalization"])
     ap.add_argument("--followers", nargs="+", type=int, default=list(range(1, 7)))
     ap.add_argument("--packet-loss", nargs="+", type=float, default=[0.0, 0.1, 0.3])
+    ap.add_argument("--burst-length", nargs="+", type=float, default=[0.0],
+                    help="mean loss-burst lengths, messages (0: independent losses; Gilbert–Elliott, world.md §17)")
     ap.add_argument("--topology", nargs="+", default=["predecessor", "leader"])
     ap.add_argument("--success-mode", nargs="+", default=["leader", "platoon"])
     ap.add_argument("--episodes", type=int, default=200)
@@ -153,9 +168,10 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.time()
         key = None if args.seed is None else jax.random.PRNGKey(args.seed)
         rows = platoon_grid(policies, args.geometry, args.followers, args.packet_loss, args.topology,
-                            args.success_mode, args.episodes, key,
+                            args.success_mode, args.episodes, key, burst_lengths=args.burst_length,
                             progress=lambda r: print(f"{r['policy']:>16} {r['geometry']:>14} N={r['num_followers']} "
-                                                     f"loss={r['packet_loss']:.2f} {r['topology']:>11} "
+                                                     f"loss={r['packet_loss']:.2f} burst={r['burst_length']:g} "
+                                                     f"{r['topology']:>11} "
                                                      f"{r['success_mode']:>7}: success {r['success_rate']:.3f}",
                                                      flush=True))
     except ValueError as err:

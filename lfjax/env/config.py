@@ -50,6 +50,7 @@ class EnvConfig:
     follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
+    bursts: bool = False  # compile the Gilbert–Elliott loss chain (§17): EnvParams.burst_length then applies
     velocity_obs: bool = False  # + 2 per frame: the leader's executed (v, ω) as odometry measures it (§18)
     faults: flt.FaultConfig = dataclasses.field(default_factory=flt.FaultConfig)  # world.md §16; off by default
     dynamics: dyn.DynamicsConfig = dataclasses.field(default_factory=dyn.DynamicsConfig)  # world.md §18; off
@@ -108,6 +109,7 @@ class EnvConfig:
         need("success_mode", self.success_mode in SUCCESS_MODES, f"one of {sorted(SUCCESS_MODES)}")
         need("follower_obs", self.follower_obs in FOLLOWER_OBS, f"one of {sorted(FOLLOWER_OBS)}")
         need("velocity_obs", isinstance(self.velocity_obs, bool), "a bool")
+        need("bursts", isinstance(self.bursts, bool), "a bool")
         if not isinstance(self.reward, RewardConfig):
             raise ValueError(f"EnvConfig.reward must be a RewardConfig, got {type(self.reward).__name__}")
         self.reward.validate()

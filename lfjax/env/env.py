@@ -75,6 +75,7 @@ class EnvState:
     velocity: jax.Array | None = None  # [R, 2] each robot's executed (v, ω)
     command_history: jax.Array | None = None  # [R, MAX_LAG_STEPS + 1, 2] each robot's commands, newest first
     robot_dynamics: dyn.RobotDynamics | None = None  # this episode's [R] limits, lags and time constants
+    link_bad: jax.Array | None = None  # [N] bool, each link's Gilbert–Elliott state (EnvConfig.bursts; §17)
 
 
 class Command(NamedTuple):
@@ -99,6 +100,7 @@ class Links(NamedTuple):
     received_step: jax.Array  # [N]
     trail: jax.Array | None  # [N, K, 2]
     targets: jax.Array  # [N, 2] each follower's virtual target
+    link_bad: jax.Array | None  # [N] bool, the burst chain's states (None without bursts)
 
 
 class Motion(NamedTuple):
@@ -164,6 +166,8 @@ class LeaderFollowerEnv:
         if cfg.dynamics.enabled:  # fold_in(key, 3): its own stream beside the sampler's and the faults'
             robot_dynamics = dyn.sample(jax.random.fold_in(key, 3), cfg.dynamics, n + 1)
             velocity, history = jnp.zeros((n + 1, 2), jnp.float32), dyn.init_history(n + 1)
+        # fold_in(key, 4): the burst chain's first states, apart from the faults' and the dynamics' streams
+        link_bad = fol.burst_start(jax.random.fold_in(key, 4), n, params.packet_loss) if cfg.bursts else None
         info = {k: jnp.zeros((), jnp.float32) for k in REWARD_TERMS}
         info.update(
             outcome=jnp.zeros((), jnp.int32), lidar_min=smallest(ranges), follower_clearance=f_clear[0],
@@ -179,7 +183,7 @@ class LeaderFollowerEnv:
             terminated=false, truncated=false, info=info,
             delay_arrival=jnp.zeros((n, length_), jnp.int32),  # the start fill counts as received at step 0
             received=sent, received_step=jnp.zeros((n,), jnp.int32), trail=trail, leader_arrived=false,
-            velocity=velocity, command_history=history, robot_dynamics=robot_dynamics,
+            velocity=velocity, command_history=history, robot_dynamics=robot_dynamics, link_bad=link_bad,
         )
 
     def _start_faults(self, key: jax.Array, leader: jax.Array, segments: jax.Array, faults: flt.FaultParams,
@@ -230,6 +234,7 @@ class LeaderFollowerEnv:
             trail=links.trail,
             leader_arrived=state.leader_arrived | (progress.at_goal & (cfg.success_mode == "platoon")),
             velocity=motion.velocity, command_history=motion.history, robot_dynamics=state.robot_dynamics,
+            link_bad=links.link_bad,
         )
 
     def _leader_command(self, key: jax.Array, state: EnvState, action: jax.Array) -> Command:
@@ -255,13 +260,18 @@ class LeaderFollowerEnv:
         cfg = self.config
         delay, lost = fol.channel_draws(key, cfg.num_followers, params.delay_min, params.delay_max,
                                         params.packet_loss)
+        link_bad = state.link_bad
+        if cfg.bursts:  # losses in runs; burst_length 0 keeps the independent draws above
+            link_bad = fol.burst_step(key, state.link_bad, params.packet_loss, params.burst_length)
+            lost = jnp.where(params.burst_length > 0, link_bad, lost)
         buffer, head, arrival, received, received_step = fol.channel_step(
             state.delay_buffer, state.delay_head, state.delay_arrival, state.received, state.received_step,
             chain.senders(cfg, state.leader, state.follower), state.step_count + 1, delay, lost)
         trail = state.trail
         if cfg.follower_topology == "leader":
             trail = jax.vmap(fol.trail_push, in_axes=(0, 0, None))(trail, received[:, :2], chain.trail_spacing(cfg))
-        return Links(buffer, head, arrival, received, received_step, trail, chain.targets(cfg, received, trail))
+        return Links(buffer, head, arrival, received, received_step, trail, chain.targets(cfg, received, trail),
+                     link_bad)
 
     def _move(self, state: EnvState, cmd: Command, targets: jax.Array) -> Motion:
         """The followers' eq.-4 PD commands towards `targets` [N, 2], then every robot moves one dt: exact

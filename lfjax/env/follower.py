@@ -88,6 +88,34 @@ def channel_draws(key: jax.Array, num_links: int, delay_min: jax.Array, delay_ma
     return delay, u < packet_loss
 
 
+BURST_STREAM = 0x42525354  # folded into the step key for the Gilbert–Elliott chain's draws
+MAX_BURST_LENGTH = 100.0  # the largest mean burst length accepted, messages
+
+
+def burst_probabilities(packet_loss: jax.Array, burst_length: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """The Gilbert–Elliott chain's per-message transition probabilities (good → bad, bad → good) for a
+    stationary loss rate p and a mean burst length L ≥ 1: bad → good = 1/L, good → bad = p / (L·(1 − p)),
+    clipped to 1 (a loss rate above L / (L + 1) cannot have bursts that short)."""
+    length = jnp.maximum(burst_length, 1.0)
+    to_good = 1.0 / length
+    to_bad = jnp.minimum(packet_loss / (length * jnp.maximum(1.0 - packet_loss, 1e-6)), 1.0)
+    return to_bad, to_good
+
+
+def burst_start(key: jax.Array, num_links: int, packet_loss: jax.Array) -> jax.Array:
+    """Each link's first state [N] bool (bad: its messages are lost), drawn from the stationary law (bad with
+    probability p)."""
+    return jax.random.uniform(jax.random.fold_in(key, BURST_STREAM), (num_links,)) < packet_loss
+
+
+def burst_step(key: jax.Array, bad: jax.Array, packet_loss: jax.Array, burst_length: jax.Array) -> jax.Array:
+    """One message's step of every link's Gilbert–Elliott chain → the new states [N] bool; a message sent in
+    the bad state is lost, in the good state it is not (losses come in runs of mean `burst_length`)."""
+    to_bad, to_good = burst_probabilities(packet_loss, burst_length)
+    u = jax.random.uniform(jax.random.fold_in(key, BURST_STREAM), bad.shape)
+    return jnp.where(bad, u >= to_good, u < to_bad)
+
+
 def channel_step(buffer: jax.Array, head: jax.Array, arrival: jax.Array, received: jax.Array,
                  received_step: jax.Array, sent: jax.Array, t: jax.Array, delay: jax.Array, lost: jax.Array
                  ) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array, jax.Array]:

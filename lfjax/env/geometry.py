@@ -49,6 +49,9 @@ class EnvParams:
     delay_min: jax.Array | int = 4
     delay_max: jax.Array | int = 4
     packet_loss: jax.Array | float = 0.0
+    # With EnvConfig.bursts, losses come in runs (a Gilbert–Elliott chain per link, world.md §17) of this mean
+    # length in messages, at the same loss rate `packet_loss`; 0: every message is lost independently.
+    burst_length: jax.Array | float = 0.0
     faults: FaultParams = struct.field(default_factory=FaultParams)  # sensor/actuation faults (world.md §16)
 
 
@@ -62,6 +65,17 @@ def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, 
         lb = "(" if lo_open else "["
         rb = ")" if hi_open else "]"
         raise ValueError(f"EnvParams.{name} must be in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
+
+
+def _check_burst(length: float, loss: float) -> None:
+    """A mean burst length is 0 (independent losses) or in [1, 100] messages, and long enough for the loss
+    rate (p ≤ L / (L + 1): shorter bursts cannot reach that rate)."""
+    if length == 0:
+        return
+    _check("burst_length", length, 1.0, 100.0, lo_open=False, hi_open=False)
+    if loss > length / (length + 1.0):
+        raise ValueError(f"EnvParams.burst_length must be ≥ packet_loss / (1 − packet_loss) = "
+                         f"{loss / max(1.0 - loss, 1e-9):g} for packet_loss {loss:g}, got {length!r}")
 
 
 def validate_params(params: EnvParams, max_range: float = 3.0, tau_delay: int = 4) -> EnvParams:
@@ -88,6 +102,7 @@ def validate_params(params: EnvParams, max_range: float = 3.0, tau_delay: int = 
                 raise ValueError(f"EnvParams.{name} must be an int, got {p[name]!r}")
             _check(name, p[name], lo, float(tau_delay), lo_open=False, hi_open=False)
         _check("packet_loss", p["packet_loss"], 0.0, 1.0, lo_open=False, hi_open=False)
+        _check_burst(p["burst_length"], p["packet_loss"])
     return params
 
 
@@ -101,6 +116,7 @@ def fixed_geometry(
     delay_min: int = 4,
     delay_max: int = 4,
     packet_loss: float = 0.0,
+    burst_length: float = 0.0,
 ) -> EnvParams:
     """A validated fixed geometry with the world.md §2 start pose (2.0, 1.7, π/2) and the given channel."""
     params = EnvParams(
@@ -113,6 +129,7 @@ def fixed_geometry(
         delay_min=int(delay_min),
         delay_max=int(delay_max),
         packet_loss=float(packet_loss),
+        burst_length=float(burst_length),
     )
     return validate_params(params, tau_delay=max(4, int(delay_max)))
 
@@ -219,23 +236,31 @@ CHANNEL_SAMPLE_STREAM = 0x43484E4C  # folded into an episode's key for its chann
 class ChannelDistribution:
     """Per-episode channel ranges (world.md §17), each an inclusive (lo, hi) pair: delay_min uniform over the
     ints of `delay_min`, delay_max = max(delay_min, a uniform int of `delay_max`), packet_loss uniform in
-    `packet_loss`."""
+    `packet_loss`, the mean burst length uniform in `burst_length` ((0, 0): independent losses)."""
 
     delay_min: jax.Array  # [2] int32
     delay_max: jax.Array  # [2] int32
     packet_loss: jax.Array  # [2] float32
+    burst_length: jax.Array = struct.field(default_factory=lambda: jnp.zeros((2,), jnp.float32))  # [2] float32
 
     @classmethod
     def make(cls, delay_min: tuple[int, int] = (4, 4), delay_max: tuple[int, int] = (4, 4),
-             packet_loss: tuple[float, float] = (0.0, 0.0), tau_delay: int = 4) -> ChannelDistribution:
-        """Validated ranges (every delay within [0, tau_delay], loss within [0, 1], lo ≤ hi)."""
+             packet_loss: tuple[float, float] = (0.0, 0.0), tau_delay: int = 4,
+             burst_length: tuple[float, float] = (0.0, 0.0)) -> ChannelDistribution:
+        """Validated ranges (every delay within [0, tau_delay], loss within [0, 1], lo ≤ hi; a burst length
+        range (0, 0) or within [1, 100] and long enough for the highest loss rate)."""
         for name, pair, hi in (("delay_min", delay_min, tau_delay), ("delay_max", delay_max, tau_delay),
-                               ("packet_loss", packet_loss, 1.0)):
+                               ("packet_loss", packet_loss, 1.0), ("burst_length", burst_length, 100.0)):
             lo_v, hi_v = pair
             if not (0 <= lo_v <= hi_v <= hi):
                 raise ValueError(f"ChannelDistribution.{name} must be (lo, hi) with 0 <= lo <= hi <= {hi:g}, got {pair!r}")
+        if tuple(burst_length) != (0, 0):
+            try:
+                _check_burst(float(burst_length[0]), float(packet_loss[1]))
+            except ValueError as err:
+                raise ValueError(f"ChannelDistribution.burst_length {tuple(burst_length)!r}: {err}") from None
         return cls(jnp.asarray(delay_min, jnp.int32), jnp.asarray(delay_max, jnp.int32),
-                   jnp.asarray(packet_loss, jnp.float32))
+                   jnp.asarray(packet_loss, jnp.float32), jnp.asarray(burst_length, jnp.float32))
 
     def apply(self, key: jax.Array, params: EnvParams) -> EnvParams:
         """`params` with this episode's channel drawn from `key`."""
@@ -243,7 +268,10 @@ class ChannelDistribution:
         d_min = jax.random.randint(k1, (), self.delay_min[0], self.delay_min[1] + 1, jnp.int32)
         d_max = jnp.maximum(d_min, jax.random.randint(k2, (), self.delay_max[0], self.delay_max[1] + 1, jnp.int32))
         loss = jax.random.uniform(k3, (), jnp.float32, self.packet_loss[0], self.packet_loss[1])
-        return params.replace(delay_min=d_min, delay_max=d_max, packet_loss=loss)
+        # its own stream: the draws above stay what they were before bursts existed
+        k4 = jax.random.fold_in(key, CHANNEL_SAMPLE_STREAM + 1)
+        burst = jax.random.uniform(k4, (), jnp.float32, self.burst_length[0], self.burst_length[1])
+        return params.replace(delay_min=d_min, delay_max=d_max, packet_loss=loss, burst_length=burst)
 
 
 @struct.dataclass

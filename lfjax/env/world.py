@@ -18,7 +18,7 @@ import jax
 from lfjax.env import geometry as geo
 from lfjax.env.faults import FaultParams, as_fault_params
 
-CHANNEL_FIELDS = ("delay_min", "delay_max", "packet_loss")  # a fixed channel, as EnvParams holds it
+CHANNEL_FIELDS = ("delay_min", "delay_max", "packet_loss", "burst_length")  # a fixed channel, as EnvParams holds it
 
 
 def compose(base: geo.EnvParams, strength: jax.Array | float, faults: FaultParams | None = None,
