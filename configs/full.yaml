@@ -1,5 +1,6 @@
 # Full architecture = the paper protocol.
 inherit: paper.yaml
-name: full
-label: full
-group: paper protocol
+run:
+  name: full
+  label: full
+  group: paper protocol

@@ -3,9 +3,10 @@
 # against their uniform baseline. A policy snapshot every 10 chunks (≈ 600 episodes) for scoring the last 5k
 # episodes' snapshots, not only the final policy.
 inherit: paper.yaml
-name: full_lr_quarter
-label: full_lr_quarter (diagnostic)
-group: paper protocol
-snapshot_every: 10
+run:
+  name: full_lr_quarter
+  label: full_lr_quarter (diagnostic)
+  group: paper protocol
+  snapshot_every: 10
 agent:
   lr: 1.25e-4

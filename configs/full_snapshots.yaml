@@ -3,7 +3,8 @@
 # Snapshots are written from the host loop only: the training program is Full's. results/runs/full/ was
 # trained on another machine, so this is a second 5-seed measurement of Full, not the same bits.
 inherit: full.yaml
-name: full_snapshots
-label: full_snapshots
-group: paper protocol
-snapshot_every: 10
+run:
+  name: full_snapshots
+  label: full_snapshots
+  group: paper protocol
+  snapshot_every: 10

@@ -1,7 +1,8 @@
 # No Dueling: plain Q head (Double-Q, PER, stacking, golden ratio kept).
 inherit: paper.yaml
-name: no_dueling
-label: no_dueling
-group: paper protocol
+run:
+  name: no_dueling
+  label: no_dueling
+  group: paper protocol
 agent:
   dueling: false

@@ -2,12 +2,13 @@
 # with the dueling head (full_beta1) once the β schedule, which breaks both Full and No Dueling here, is out of
 # the way (README, "No Dueling, Hard 27.0% vs 71.2%"). Everything else is the paper protocol.
 inherit: paper.yaml
-name: no_dueling_beta1
-label: no_dueling_beta1 (diagnostic)
-group: paper protocol
+run:
+  name: no_dueling_beta1
+  label: no_dueling_beta1 (diagnostic)
+  group: paper protocol
+  snapshot_every: 10
 # A policy snapshot every 10 chunks (≈ 600 episodes), so the row is scored over its last 5k episodes' snapshots
 # as well as its final policies; snapshots change no training bit.
-snapshot_every: 10
 agent:
   dueling: false
 replay:

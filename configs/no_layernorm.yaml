@@ -1,7 +1,8 @@
 # No LayerNorm (beyond the paper; world.md §13 saw Q explode without it).
 inherit: paper.yaml
-name: no_layernorm
-label: no_layernorm
-group: paper protocol
+run:
+  name: no_layernorm
+  label: no_layernorm
+  group: paper protocol
 agent:
   layer_norm: false

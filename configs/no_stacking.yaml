@@ -1,6 +1,7 @@
 # No Stacking: a single 36-dim frame.
 inherit: paper.yaml
-name: no_stacking
-label: no_stacking
-group: paper protocol
+run:
+  name: no_stacking
+  label: no_stacking
+  group: paper protocol
 frame_stack: 1

@@ -1,12 +1,13 @@
 # The paper's full protocol (world.md §10–11): Dueling Double DQN + PER + 3-frame stacking + golden-ratio actions,
 # 12 envs, 40k episodes over the three-phase curriculum. Every other config inherits from this one.
-name: full
+run:
+  name: full
+  chunk_steps: 1000
+  checkpoint_every: 10
+  success_window: 100
 episodes: 40000
 num_envs: 12
 frame_stack: 3
-chunk_steps: 1000
-checkpoint_every: 10
-success_window: 100
 env:
   action_table: golden_ratio
   collision_mode: lidar

@@ -4,7 +4,8 @@
 # geometries. A diagnostic for our learner, not a paper row. ε decays over 2k episodes (the reference's
 # schedule is not given; its training success at ~2.7k implies a short one).
 inherit: paper.yaml
-name: phase3_uniform
+run:
+  name: phase3_uniform
 episodes: 9000
 curriculum:
   enabled: false

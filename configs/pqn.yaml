@@ -4,13 +4,14 @@
 # randomised layout). 256 envs × 32-step rollouts, λ = 0.9, γ = 0.99, 2 epochs × 8 minibatches of 1,024,
 # RAdam 3e-4 decayed linearly to 0, ε 1 → 0.05 over the first 30% of the budget. No replay, no target network.
 inherit: paper.yaml
-name: pqn
-label: pqn (PQN)
-group: PQN
+run:
+  name: pqn
+  label: pqn (PQN)
+  group: PQN
+  chunk_steps: 320  # 10 rollouts per compiled chunk
+  checkpoint_every: 10
 algorithm: pqn
 num_envs: 256
-chunk_steps: 320  # 10 rollouts per compiled chunk
-checkpoint_every: 10
 curriculum:
   enabled: false
 pqn:

@@ -3,7 +3,8 @@
 # snapshots; training is the same program. results/runs/pqn_curriculum/ was trained on another machine, so
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_curriculum.yaml
-name: pqn_curriculum_snapshots
-label: pqn_curriculum_snapshots (PQN)
-group: PQN
-snapshot_every: 2
+run:
+  name: pqn_curriculum_snapshots
+  label: pqn_curriculum_snapshots (PQN)
+  group: PQN
+  snapshot_every: 2

@@ -5,9 +5,10 @@
 # either side; the nominal world (exact (v, ω)) is its fast end. The leader observes its measured
 # (v, ω) (odometry), so it can tell a sluggish robot from a fast one. 8 M env steps, 2.7 × pqn.yaml's budget (6 M left seed 1 at fresh 98.0%).
 inherit: pqn.yaml
-name: pqn_dynamics
-label: pqn_dynamics (ours)
-group: ours
+run:
+  name: pqn_dynamics
+  label: pqn_dynamics (ours)
+  group: ours
 pqn:
   total_env_steps: 8000000
 env:

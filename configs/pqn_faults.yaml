@@ -3,9 +3,10 @@
 # (scan_offset in ±0.1 rad, latency an integer in {0, 1, 2}), all at once. The ceilings sit in the middle of
 # the robustness grid (scripts/robustness.py) so that the grid's upper levels stay out of distribution.
 inherit: pqn.yaml
-name: pqn_faults
-label: pqn_faults (ours)
-group: ours
+run:
+  name: pqn_faults
+  label: pqn_faults (ours)
+  group: ours
 env:
   faults:
     enabled: true

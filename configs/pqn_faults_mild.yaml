@@ -6,9 +6,10 @@
 # dropped beams, a scan offset) and slip, allows at most 1 step of latency, drops the actuation noise and
 # shrinks the odometry drift.
 inherit: pqn.yaml
-name: pqn_faults_mild
-label: pqn_faults_mild (ours)
-group: ours
+run:
+  name: pqn_faults_mild
+  label: pqn_faults_mild (ours)
+  group: ours
 env:
   faults:
     enabled: true

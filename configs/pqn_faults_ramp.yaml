@@ -5,8 +5,9 @@
 # linearly to their configured values over the first 6,000 episodes (≈ 40% of the 3M-step budget;
 # `curriculum.fault_ramp_episodes`, world.md §16).
 inherit: pqn_faults.yaml
-name: pqn_faults_ramp
-label: pqn_faults_ramp (ours)
-group: ours
+run:
+  name: pqn_faults_ramp
+  label: pqn_faults_ramp (ours)
+  group: ours
 curriculum:
   fault_ramp_episodes: 6000

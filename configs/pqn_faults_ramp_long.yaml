@@ -4,9 +4,10 @@
 # success at the end); here the faults grow over the first 12,000 episodes (again ≈ 40% of the budget) and
 # the learning rate decays over 6M env steps instead of 3M.
 inherit: pqn_faults_ramp.yaml
-name: pqn_faults_ramp_long
-label: pqn_faults_ramp_long (ours)
-group: ours
+run:
+  name: pqn_faults_ramp_long
+  label: pqn_faults_ramp_long (ours)
+  group: ours
 curriculum:
   fault_ramp_episodes: 12000
 pqn:

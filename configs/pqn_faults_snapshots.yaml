@@ -3,7 +3,8 @@
 # snapshots; training is the same program. results/runs/pqn_faults/ was trained at an older commit
 # (46820e0, before the follower's dead-band), so this is a second 5-seed measurement, not the same bits.
 inherit: pqn_faults.yaml
-name: pqn_faults_snapshots
-label: pqn_faults_snapshots (ours)
-group: ours
-snapshot_every: 2
+run:
+  name: pqn_faults_snapshots
+  label: pqn_faults_snapshots (ours)
+  group: ours
+  snapshot_every: 2

@@ -3,7 +3,8 @@
 # snapshots; training is the same program. results/runs/pqn_no_stacking/ was trained on another machine, so
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_no_stacking.yaml
-name: pqn_no_stacking_snapshots
-label: pqn_no_stacking_snapshots (PQN)
-group: PQN
-snapshot_every: 2
+run:
+  name: pqn_no_stacking_snapshots
+  label: pqn_no_stacking_snapshots (PQN)
+  group: PQN
+  snapshot_every: 2

@@ -3,7 +3,8 @@
 # snapshots; training is the same program. results/runs/pqn_plain_head/ was trained on another machine, so
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_plain_head.yaml
-name: pqn_plain_head_snapshots
-label: pqn_plain_head_snapshots (PQN)
-group: PQN
-snapshot_every: 2
+run:
+  name: pqn_plain_head_snapshots
+  label: pqn_plain_head_snapshots (PQN)
+  group: PQN
+  snapshot_every: 2

@@ -3,9 +3,10 @@
 # door (success_mode: platoon), and each follower link's channel drawn afresh per episode: delays uniform in
 # [delay_min, delay_max] with delay_min in 2..4 and delay_max in 4..4, packet loss uniform in [0, 0.3].
 inherit: pqn.yaml
-name: pqn_platoon
-label: pqn_platoon (ours)
-group: ours
+run:
+  name: pqn_platoon
+  label: pqn_platoon (ours)
+  group: ours
 env:
   num_followers: 3
   follower_obs: first_and_last

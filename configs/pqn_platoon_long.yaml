@@ -2,8 +2,9 @@
 # Why: attempt 1 (3M env steps) was still learning when its learning rate reached zero (last training windows
 # 52 / 2 / 18% platoon success); here the learning rate decays over 6M env steps and ε over the first 1.8M.
 inherit: pqn_platoon.yaml
-name: pqn_platoon_long
-label: pqn_platoon_long (ours)
-group: ours
+run:
+  name: pqn_platoon_long
+  label: pqn_platoon_long (ours)
+  group: ours
 pqn:
   total_env_steps: 6000000

@@ -4,10 +4,11 @@
 # compiled env: seed 0 alone 79 of 100 episodes; seeds 0..2 vmapped 98, 100 and 100. At 0.8M, the budget
 # before, they passed 0, 100 and 7 (and 100, 79 and 100 before the fix): 0.8M sat on the edge either way.
 inherit: pqn.yaml
-name: pqn_smoke
-label: pqn_smoke (ours)
-group: ours
-checkpoint_every: 1
+run:
+  name: pqn_smoke
+  label: pqn_smoke (ours)
+  group: ours
+  checkpoint_every: 1
 curriculum:
   enabled: false  # every episode: the widths below, randomised at final_strength
   gap_width: [3.0, 3.0]

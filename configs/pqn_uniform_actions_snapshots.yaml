@@ -3,7 +3,8 @@
 # snapshots; training is the same program. results/runs/pqn_uniform_actions/ was trained on another machine, so
 # this is a second 5-seed measurement on the AMD machine, not the same bits.
 inherit: pqn_uniform_actions.yaml
-name: pqn_uniform_actions_snapshots
-label: pqn_uniform_actions_snapshots (PQN)
-group: PQN
-snapshot_every: 2
+run:
+  name: pqn_uniform_actions_snapshots
+  label: pqn_uniform_actions_snapshots (PQN)
+  group: PQN
+  snapshot_every: 2

@@ -5,7 +5,8 @@
 # run rises to 28% success by episode 280 and then collapses as Q inflates (see README, "PER and β").
 # About 10 minutes on 2 CPU cores. It shows the learner learning; it is not the paper protocol.
 inherit: paper.yaml
-name: quick
+run:
+  name: quick
 episodes: 3000
 curriculum:
   phase1_end: 3000

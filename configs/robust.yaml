@@ -8,9 +8,10 @@
 #   (configs/phase3_uniform.yaml: 82% training success by episode 2.9k, Q ≈ 90, as world.md §13's reference);
 # - 20k episodes, ε decayed over the first 2k.
 inherit: paper.yaml
-name: robust
-label: robust (ours)
-group: ours
+run:
+  name: robust
+  label: robust (ours)
+  group: ours
 episodes: 20000
 curriculum:
   enabled: false

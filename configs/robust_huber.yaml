@@ -7,8 +7,9 @@
 # δ = 100 keeps the squared loss for every TD error this world can produce (≈ the mean), and Adam's
 # per-parameter scaling with the global-norm clip keeps the step size in check. Nothing else changes.
 inherit: robust.yaml
-name: robust_huber
-label: robust_huber (ours)
-group: ours
+run:
+  name: robust_huber
+  label: robust_huber (ours)
+  group: ours
 agent:
   huber_delta: 100.0

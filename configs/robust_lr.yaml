@@ -6,8 +6,9 @@
 # remedy for both (Rainbow uses 6.25e-5); the stable seeds reached 90% training success by episode ~4k, so
 # 20k episodes leave room for a 5× slower learner.
 inherit: robust_select.yaml
-name: robust_lr
-label: robust_lr (ours)
-group: ours
+run:
+  name: robust_lr
+  label: robust_lr (ours)
+  group: ours
 agent:
   lr: 1.0e-4

@@ -4,7 +4,8 @@
 # keep. `scripts/select_policy.py` picks each seed's snapshot by validation (Hard + Generalization, 200
 # episodes each, the validation key, never the test key) into its own variant folder.
 inherit: robust_huber.yaml
-name: robust_select
-label: robust_select (ours)
-group: ours
-snapshot_every: 5
+run:
+  name: robust_select
+  label: robust_select (ours)
+  group: ours
+  snapshot_every: 5

@@ -7,7 +7,8 @@
 #   training happens on randomized Hard-width geometry, where world.md §13 says the work is (the 1.0 door);
 # - 20k episodes with ε decayed over the first 5k.
 inherit: paper.yaml
-name: robust_short_curriculum
+run:
+  name: robust_short_curriculum
 episodes: 20000
 curriculum:
   phase1_end: 1000

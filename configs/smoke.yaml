@@ -1,9 +1,10 @@
 # Tests only: tiny buffer and budget, several chunks with a checkpoint after each (< 1 min on 2 cores).
 inherit: paper.yaml
-name: smoke
+run:
+  name: smoke
+  chunk_steps: 50
+  checkpoint_every: 1
 episodes: 40
-chunk_steps: 50
-checkpoint_every: 1
 curriculum:
   phase1_end: 10
   phase2_end: 30

@@ -71,7 +71,8 @@ def resolve_train_config(args: argparse.Namespace):
             raise ValueError(f"--episodes must be an int in [1, inf), got {args.episodes}")
         overrides["episodes"], flags["episodes"] = args.episodes, "--episodes"
     if args.snapshot_every is not None:  # its range is checked with the config (snapshot_every ≥ 0)
-        overrides["snapshot_every"], flags["snapshot_every"] = args.snapshot_every, "--snapshot-every"
+        overrides.setdefault("run", {})["snapshot_every"] = args.snapshot_every
+        flags["run.snapshot_every"] = "--snapshot-every"
     config = load_config(args.config, overrides)
     check_overrides_used(config, overrides, flags)
     return config
@@ -95,7 +96,7 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
         seeds = parse_seeds(args.seed)
         if args.eval_episodes < 0:
             raise ValueError(f"--eval-episodes must be an int in [0, inf), got {args.eval_episodes}")
-        out = Path(args.out) if args.out else runs_dir() / config.name
+        out = Path(args.out) if args.out else runs_dir() / config.run.name
         result = run_experiment(config, seeds, out, resume=args.resume, progress=not args.no_progress,
                                 command=command_line(_prog_command(prog), argv), tensorboard=args.tensorboard)
     except ValueError as err:

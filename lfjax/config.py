@@ -101,7 +101,34 @@ class ChannelConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """How a run is executed and recorded, not what it trains (the `run:` section): its name and results row,
+    the compiled loop's chunks, checkpoints, policy snapshots and the running success window."""
+
+    name: str = "full"  # the run's name: its default output folder ($LFJAX_RUNS/<name>) and its variant
+    label: str = ""  # the variant's row label in results tables and figures; empty: its `name`
+    group: str = ""  # the results group it is reported in ("paper protocol", "PQN", "ours"); empty: none
+    chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
+    checkpoint_every: int = 10  # chunks between checkpoints
+    snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
+    success_window: int = 100  # episodes in the running success rate
+
+
+RUN_FIELDS = tuple(f.name for f in dataclasses.fields(RunConfig))  # top-level keys of configs before `run:`
+
+
+@dataclasses.dataclass(frozen=True)
 class TrainConfig:
+    """One training run's config, by concern, under one validator:
+
+        run      how it is executed and recorded (`RunConfig`)
+        world    `env` (the world, its robots and sensors), `curriculum` (which geometries when), `channel`
+                 (the training channel's randomisation)
+        learner  `algorithm` (a name in `lfjax.learners.REGISTRY`) and its own section: `pqn`, or the DQN's
+                 `episodes`, `replay`, `exploration` and `agent`'s learning fields; `agent`'s network fields,
+                 `frame_stack` and `num_envs` serve every learner
+    A run's record (`lfjax.learners.config_record`) holds only what its learner reads."""
+
     algorithm: str = "dqn"  # a name in lfjax.learners.REGISTRY: "dqn" (the paper's learner), "pqn"
     pqn: PQNConfig = dataclasses.field(default_factory=PQNConfig)  # used when algorithm is "pqn"
     env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
@@ -110,16 +137,10 @@ class TrainConfig:
     replay: ReplayConfig = dataclasses.field(default_factory=ReplayConfig)
     exploration: ExplorationConfig = dataclasses.field(default_factory=ExplorationConfig)
     channel: ChannelConfig = dataclasses.field(default_factory=ChannelConfig)  # training channel randomisation
-    name: str = "full"
-    frame_stack: int = 3
-    num_envs: int = 12
+    run: RunConfig = dataclasses.field(default_factory=RunConfig)
+    frame_stack: int = 3  # observation frames the policy sees, newest first
+    num_envs: int = 12  # parallel envs per seed
     episodes: int = 40_000  # DQN's budget per seed, counted over its parallel envs (PQN: pqn.total_env_steps)
-    chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
-    checkpoint_every: int = 10  # chunks between checkpoints
-    snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
-    success_window: int = 100  # episodes in the running success rate
-    label: str = ""  # the variant's row label in results tables and figures; empty: its `name`
-    group: str = ""  # the results group it is reported in ("paper protocol", "PQN", "ours"); empty: none
 
     def __post_init__(self) -> None:
         validate(self)
@@ -146,10 +167,10 @@ def validate(cfg: TrainConfig) -> None:
     _int("num_envs", cfg.num_envs, 1)
     _int("frame_stack", cfg.frame_stack, 1)
     _int("episodes", cfg.episodes, 1)
-    _int("chunk_steps", cfg.chunk_steps, 1)
-    _int("checkpoint_every", cfg.checkpoint_every, 1)
-    _int("snapshot_every", cfg.snapshot_every, 0)
-    _int("success_window", cfg.success_window, 1)
+    _int("run.chunk_steps", cfg.run.chunk_steps, 1)
+    _int("run.checkpoint_every", cfg.run.checkpoint_every, 1)
+    _int("run.snapshot_every", cfg.run.snapshot_every, 0)
+    _int("run.success_window", cfg.run.success_window, 1)
     _int("agent.hidden", a.hidden, 1)
     _int("agent.num_layers", a.num_layers, 0)
     _int("agent.head_hidden", a.head_hidden, 1)
@@ -198,10 +219,9 @@ def validate(cfg: TrainConfig) -> None:
     if tuple(c.burst_length) != (0, 0) and not cfg.env.bursts:
         _fail("channel.burst_length", "(0, 0) unless env.bursts is true (the burst chain is compiled only then)",
               c.burst_length)
-    if not isinstance(cfg.label, str):
-        _fail("label", "a str", cfg.label)
-    if not isinstance(cfg.group, str):
-        _fail("group", "a str", cfg.group)
+    for name in ("name", "label", "group"):
+        if not isinstance(getattr(cfg.run, name), str):
+            _fail(f"run.{name}", "a str", getattr(cfg.run, name))
 
 
 def _validate_pqn(cfg: TrainConfig) -> None:
@@ -225,9 +245,9 @@ def _validate_pqn(cfg: TrainConfig) -> None:
     _real("pqn.eps_start", p.eps_start, 0, 1, False, False)
     _real("pqn.eps_end", p.eps_end, 0, p.eps_start, False, False)
     _real("pqn.eps_decay_fraction", p.eps_decay_fraction, 0, 1, True, False)
-    if cfg.algorithm == "pqn" and cfg.chunk_steps % p.rollout_steps:
-        _fail("chunk_steps", f"a multiple of pqn.rollout_steps = {p.rollout_steps} (a chunk is whole rollouts)",
-              cfg.chunk_steps)
+    if cfg.algorithm == "pqn" and cfg.run.chunk_steps % p.rollout_steps:
+        _fail("run.chunk_steps", f"a multiple of pqn.rollout_steps = {p.rollout_steps} (a chunk is whole rollouts)",
+              cfg.run.chunk_steps)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -301,9 +321,23 @@ def _load_yaml(path: Path, seen: tuple = ()) -> dict:
     if not isinstance(data, dict):
         raise ValueError(f"config file {str(path)!r} must hold a mapping")
     parent = data.pop("inherit", None)
+    data = upgrade_layout(data)
     if parent is None:
         return data
     return _merge(_load_yaml(path.parent / parent, seen + (path.resolve(),)), data)
+
+
+def upgrade_layout(data: dict) -> dict:
+    """A config mapping in today's layout: the run fields that sat at the top level before the `run:` section
+    existed (`chunk_steps: 320`, as in every run recorded before it) move into it; a `run:` value set as well
+    wins. Everything else is returned as it is."""
+    old = [k for k in RUN_FIELDS if k in data]
+    if not old:
+        return data
+    out = {k: v for k, v in data.items() if k not in old}
+    run = out.get("run")
+    out["run"] = {**{k: data[k] for k in old}, **(run if isinstance(run, dict) else {})}
+    return out
 
 
 def _yaml_problem(err: yaml.YAMLError) -> str:
@@ -314,14 +348,15 @@ def _yaml_problem(err: yaml.YAMLError) -> str:
 
 
 def from_dict(data: dict) -> TrainConfig:
-    return _from_dict(TrainConfig, data, "")
+    """A validated `TrainConfig` from a mapping (today's layout, or one recorded before `run:` existed)."""
+    return _from_dict(TrainConfig, upgrade_layout(data), "")
 
 
 def load_config(path: str | Path, overrides: dict | None = None) -> TrainConfig:
     """Load a YAML config (a path or a shipped name, following `inherit:`), apply nested `overrides`, validate."""
     data = _load_yaml(resolve_config(path))
     if overrides:
-        data = _merge(data, overrides)
+        data = _merge(data, upgrade_layout(overrides))
     return from_dict(data)
 
 
@@ -369,5 +404,5 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
 
 
 __all__ = ["AgentConfig", "ChannelConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
-           "RewardConfig", "TrainConfig", "available_configs", "config_diff", "from_dict",
-           "load_config", "resolve_config", "to_dict"]
+           "RewardConfig", "RunConfig", "TrainConfig", "available_configs", "config_diff", "from_dict",
+           "load_config", "resolve_config", "to_dict", "upgrade_layout"]

@@ -45,7 +45,7 @@ CHECKPOINT_DIR = "checkpoints"
 SNAPSHOT_DIR = "snapshots"  # per seed: policy snapshots for validation-based selection
 
 
-REPORTING_FIELDS = ("label", "group")  # TrainConfig fields a resume may see changed
+REPORTING_FIELDS = ("run.label", "run.group")  # TrainConfig fields a resume may see changed
 
 
 class TrainingDiverged(RuntimeError):
@@ -252,10 +252,10 @@ def run_experiment(
             _check_finite(metrics, seeds, chunk + 1, last_saved, out_dir)
             carry, chunk = new_carry, chunk + 1
             _write_logs(out_dir, seeds, metrics, chunk, time.time() - t0, board)
-            if config.snapshot_every and chunk % config.snapshot_every == 0:
+            if config.run.snapshot_every and chunk % config.run.snapshot_every == 0:
                 _snapshot(out_dir, seeds, learner, carry, config, metrics)
             done_all = bool(np.all(metrics["finished"]))
-            if chunk % config.checkpoint_every == 0 or done_all or stop.requested:
+            if chunk % config.run.checkpoint_every == 0 or done_all or stop.requested:
                 mngr.save(chunk, args=_save_args(carry))
                 mngr.wait_until_finished()
                 last_saved = chunk
@@ -312,7 +312,7 @@ def _progress_bar(learner: Learner, config: TrainConfig, seeds: list[int]) -> An
     from tqdm import tqdm
 
     unit = {"episodes": "ep", "env_steps": "step"}.get(learner.budget_metric, learner.budget_metric)
-    bar = tqdm(total=learner.budget, unit=unit, desc=f"{config.name} seeds {seeds[0]}..{seeds[-1]}",
+    bar = tqdm(total=learner.budget, unit=unit, desc=f"{config.run.name} seeds {seeds[0]}..{seeds[-1]}",
                dynamic_ncols=True)
     bar.set_postfix_str("compiling the training program (once per process) …")
     bar.refresh()
@@ -362,7 +362,7 @@ def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, con
         eps = int(metrics["episodes"][i])
         params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
         save_policy(out_dir / f"seed{s}" / SNAPSHOT_DIR / f"ep{eps:06d}.msgpack", params, learner.network,
-                    config.frame_stack, config.env, extra={"variant": config.name, "seed": s, "episodes": eps})
+                    config.frame_stack, config.env, extra={"variant": config.run.name, "seed": s, "episodes": eps})
 
 
 def meta_command(out_dir: Path) -> str:
@@ -378,11 +378,11 @@ def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, confi
     for i, s in enumerate(seeds):
         params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
         save_policy(out_dir / f"seed{s}" / POLICY_FILE, params, learner.network, config.frame_stack, config.env,
-                    extra={"variant": config.name, "seed": s})
+                    extra={"variant": config.run.name, "seed": s})
         summary = {
             **stamp(meta_command(out_dir)), "seed": s, "episodes": int(carry.episodes[i]), "env_steps": int(carry.env_steps[i]),
             "updates": int(carry.train.updates[i]), "params_sha256": params_hash(carry, i),
-            "success_window": float(np.sum(carry.env_state.recent_success[i]) / config.success_window),
+            "success_window": float(np.sum(carry.env_state.recent_success[i]) / config.run.success_window),
             "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,
         }
         (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))

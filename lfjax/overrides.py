@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from lfjax.config import TrainConfig, _float_text, _yaml_problem
+from lfjax.config import RUN_FIELDS, TrainConfig, _float_text, _yaml_problem
 
 
 def _field_type(names: list[str]) -> Any:
@@ -17,6 +17,8 @@ def _field_type(names: list[str]) -> Any:
     cls: Any = TrainConfig
     for i, n in enumerate(names):
         fields = {f.name for f in dataclasses.fields(cls)}
+        if i == 0 and n in RUN_FIELDS:
+            raise ValueError(f"config key {n!r} is run.{n} (the run's fields have their own section)")
         if n not in fields:
             where = ".".join(names[:i])
             raise ValueError(f"unknown config key {'.'.join(names[: i + 1])!r}; allowed"
@@ -68,7 +70,7 @@ def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, 
     `flags` maps a dotted field to the command-line flag that set it (for the message)."""
     from lfjax.learners import REGISTRY  # here: the learners import the config
 
-    ignored = REGISTRY[config.algorithm].ignored
+    ignored = getattr(REGISTRY[config.algorithm], "ignored", {})
     for leaf in _leaves(overrides):
         hit = next((k for k in ignored if leaf == k or leaf.startswith(k + ".")), None)
         if hit is None:
@@ -76,7 +78,7 @@ def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, 
         what = (flags or {}).get(leaf, leaf)
         instead = ignored[hit]
         hint = f"; set {instead} instead" if instead else ""
-        raise ValueError(f"{what} is not used by the {config.algorithm!r} learner ({config.name}){hint}")
+        raise ValueError(f"{what} is not used by the {config.algorithm!r} learner ({config.run.name}){hint}")
 
 
 __all__ = ["check_overrides_used", "parse_overrides"]

@@ -58,7 +58,7 @@ from lfjax.experiment import run_experiment
 from lfjax.monitor import read_log
 
 config = load_config(CONFIG, {"pqn": {"total_env_steps": STEPS}} if STEPS else None)
-print(config.name, "| algorithm:", config.algorithm, "| env steps:", config.pqn.total_env_steps,
+print(config.run.name, "| algorithm:", config.algorithm, "| env steps:", config.pqn.total_env_steps,
       "| envs:", config.num_envs, "| frame_stack:", config.frame_stack)
 
 # %% [markdown]

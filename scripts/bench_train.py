@@ -198,7 +198,7 @@ def main() -> None:
             Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
             return
 
-    config = load_config(args.config, {"chunk_steps": args.chunk_steps})
+    config = load_config(args.config, {"run": {"chunk_steps": args.chunk_steps}})
     from dataclasses import replace
 
     uniform = replace(config, replay=replace(config.replay, prioritized=False))

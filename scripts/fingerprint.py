@@ -36,7 +36,7 @@ from lfjax.learners import make_learner
 from lfjax.policy import Policy
 from lfjax.provenance import stamp
 
-TINY_PQN = {"num_envs": 16, "chunk_steps": 64, "agent": {"hidden": 32, "head_hidden": 16},
+TINY_PQN = {"num_envs": 16, "run": {"chunk_steps": 64}, "agent": {"hidden": 32, "head_hidden": 16},
             "pqn": {"rollout_steps": 32, "minibatches": 4, "total_env_steps": 100_000}}
 TRAIN_CASES = {
     "dqn_smoke": ("smoke", {}),

@@ -45,7 +45,7 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
                                           "beats the paper's?"}
 # Paper rows drawn a second time (new seeds, another machine), listed beside the first draw.
 REDRAWN = {"full_snapshots": "Full retrained: a second draw of 5 seeds on the AMD machine with a policy snapshot "
-                             "every 10 chunks (configs/full_snapshots.yaml = full.yaml + snapshot_every: 10)"}
+                             "every 10 chunks (configs/full_snapshots.yaml = full.yaml + run.snapshot_every: 10)"}
 # The "changes" column of the PQN block (configs/pqn*.yaml: the paper's ablations under the second learner).
 PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)",
                "pqn_uniform_actions": "No Golden Ratio (uniform table)", "pqn_plain_head": "No Dueling (plain head)",
@@ -224,7 +224,7 @@ def variant_meta(name: str) -> tuple[str, str]:
     if name not in available_configs():
         return UNCONFIGURED[0].format(name=name), UNCONFIGURED[1]
     config = load_config(name)
-    return config.label or config.name, config.group
+    return config.run.label or config.run.name, config.run.group
 
 
 def _label(v: str) -> str:

@@ -86,7 +86,7 @@ def score_run(run: Path, snapshots: list[Path], last_episodes: int, episodes: in
         files = snapshot_files(snap_dir, final - last_episodes)
         if not files:
             raise ValueError(f"{snap_dir}: no snapshot at or after episode "
-                             f"{final - last_episodes} (train with snapshot_every > 0)")
+                             f"{final - last_episodes} (train with run.snapshot_every > 0 or --snapshot-every)")
         policies = [lfjax.load_policy(f) for _, f in files]
         scores = {g: [m["success_rate"] for m in evaluate_many(policies, g, episodes, jax.random.PRNGKey(key))]
                   for g in GEOMETRIES}

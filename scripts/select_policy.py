@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Pick each seed's policy snapshot by validation, never by the test evaluation.
 
-A run trained with `snapshot_every > 0` keeps `seed<k>/snapshots/ep<E>.msgpack`. Every snapshot (and the final
+A run trained with `run.snapshot_every > 0` keeps `seed<k>/snapshots/ep<E>.msgpack`. Every snapshot (and the final
 policy) is rolled out greedily on the validation settings, Hard and Generalization, with the validation key
 (`lfjax.evaluate.VALIDATION_KEY`, a different key from the test key, so the validation geometries and start
 jitter are not the ones `scripts/evaluate.py` reports). Score = mean of the two validation success rates; a tie
@@ -55,7 +55,7 @@ def select_seed(seed_dir: Path, episodes: int) -> dict:
     if (seed_dir / POLICY_FILE).is_file():
         files.append(seed_dir / POLICY_FILE)
     if not files:
-        raise ValueError(f"{seed_dir}: no snapshots (train with snapshot_every > 0) and no {POLICY_FILE}")
+        raise ValueError(f"{seed_dir}: no snapshots (train with run.snapshot_every > 0 or --snapshot-every) and no {POLICY_FILE}")
     policies = [load_policy(f) for f in files]
     val = {s: validation_metrics(policies, s, episodes) for s in SETTINGS}
     score = np.mean([val[s]["success"] for s in SETTINGS], axis=0)

@@ -17,17 +17,18 @@ POLICY = ROOT / "results" / "runs" / "pqn" / "seed0"
 
 
 def test_set_is_typed_by_the_dataclass():
-    o = parse_overrides(["pqn.lr=3e-4", "num_envs=64", "channel.delay_min=[2, 4]", "name=3", "agent.dueling=false"])
-    assert o == {"pqn": {"lr": 3e-4}, "num_envs": 64, "channel": {"delay_min": [2, 4]}, "name": "3",
+    o = parse_overrides(["pqn.lr=3e-4", "num_envs=64", "channel.delay_min=[2, 4]", "run.name=3", "agent.dueling=false"])
+    assert o == {"pqn": {"lr": 3e-4}, "num_envs": 64, "channel": {"delay_min": [2, 4]}, "run": {"name": "3"},
                  "agent": {"dueling": False}}
-    assert isinstance(o["pqn"]["lr"], float) and isinstance(o["name"], str)
+    assert isinstance(o["pqn"]["lr"], float) and isinstance(o["run"]["name"], str)
     config = load_config("pqn", o)
-    assert config.pqn.lr == 3e-4 and config.channel.delay_min == (2, 4) and config.name == "3"
+    assert config.pqn.lr == 3e-4 and config.channel.delay_min == (2, 4) and config.run.name == "3"
 
 
 @pytest.mark.parametrize("item, says", [("pqn.lrr=1", "unknown config key 'pqn.lrr'"), ("pqn=1", "is a section"),
                                         ("pqn.lr=fast", "pqn.lr must be a number"), ("lr", "key.path=value"),
-                                        ("pqn.lr.x=1", "is a value, not a section")])
+                                        ("pqn.lr.x=1", "is a value, not a section"),
+                                        ("chunk_steps=64", "'chunk_steps' is run.chunk_steps")])
 def test_bad_set_names_the_field(item, says):
     with pytest.raises(ValueError, match=says.replace(".", r"\.")):
         parse_overrides([item])
@@ -100,6 +101,6 @@ def test_the_cli_names_the_geometries_lfjax_defines():
 
 def test_snapshot_every_is_a_flag():
     args = cli.train_parser().parse_args(["--config", "pqn", "--snapshot-every", "2"])
-    assert cli.resolve_train_config(args).snapshot_every == 2
-    with pytest.raises(ValueError, match=r"snapshot_every must be an int in \[0, inf\), got -1"):
+    assert cli.resolve_train_config(args).run.snapshot_every == 2
+    with pytest.raises(ValueError, match=r"run.snapshot_every must be an int in \[0, inf\), got -1"):
         cli.resolve_train_config(cli.train_parser().parse_args(["--snapshot-every", "-1"]))

@@ -15,7 +15,7 @@ VARIANTS = ["full", "no_dueling", "no_per", "no_stacking", "no_golden_ratio", "n
 
 def test_every_config_file_loads():
     files = sorted(glob.glob("configs/*.yaml"))
-    names = {load_config(f).name for f in files}
+    names = {load_config(f).run.name for f in files}
     assert set(VARIANTS) <= names
 
 
@@ -24,29 +24,29 @@ def test_variants_differ_from_paper_only_where_named():
     expect = {
         "full": set(),
         "no_dueling": {"agent.dueling"},
-        "no_per": {"replay.prioritized", "snapshot_every"},
+        "no_per": {"replay.prioritized", "run.snapshot_every"},
         "no_stacking": {"frame_stack"},
         "no_golden_ratio": {"env.action_table"},
         "no_layernorm": {"agent.layer_norm"},
         "no_curriculum": {"curriculum.enabled"},
         "full_goal_target": {"env.target_mode"},
         "vanilla_dqn": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update", "replay.prioritized"},
-        "full_beta1": {"replay.beta_start", "snapshot_every"},
-        "full_lr_quarter": {"agent.lr", "snapshot_every"},
-        "full_snapshots": {"snapshot_every"},
-        "no_dueling_beta1": {"agent.dueling", "replay.beta_start", "snapshot_every"},
+        "full_beta1": {"replay.beta_start", "run.snapshot_every"},
+        "full_lr_quarter": {"agent.lr", "run.snapshot_every"},
+        "full_snapshots": {"run.snapshot_every"},
+        "no_dueling_beta1": {"agent.dueling", "replay.beta_start", "run.snapshot_every"},
         "vanilla_dqn_no_layernorm": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update",
                                      "replay.prioritized", "agent.layer_norm"},
     }
     for name, fields in expect.items():
         diff = config_diff(paper, to_dict(load_config(f"configs/{name}.yaml")))
-        changed = {d.split(":")[0] for d in diff} - {"name", "label", "group"}
+        changed = {d.split(":")[0] for d in diff} - {"run.name", "run.label", "run.group"}
         assert changed == fields, (name, changed)
 
 
 def test_pqn_ablations_differ_from_pqn_only_where_named():
     pqn = to_dict(load_config("configs/pqn.yaml"))
-    expect = {"pqn_snapshots": {"snapshot_every"}, "pqn_no_stacking": {"frame_stack"},
+    expect = {"pqn_snapshots": {"run.snapshot_every"}, "pqn_no_stacking": {"frame_stack"},
               "pqn_uniform_actions": {"env.action_table"}, "pqn_plain_head": {"agent.dueling"},
               "pqn_no_layernorm": {"agent.layer_norm"},
               "pqn_curriculum": {"curriculum.enabled", "curriculum.phase1_end", "curriculum.phase2_end"},
@@ -54,7 +54,7 @@ def test_pqn_ablations_differ_from_pqn_only_where_named():
               | {f"env.dynamics.{k}" for k in DYNAMICS_FIELDS}}
     for name, fields in expect.items():
         diff = config_diff(pqn, to_dict(load_config(f"configs/{name}.yaml")))
-        assert {d.split(":")[0] for d in diff} - {"name", "label", "group"} == fields, name
+        assert {d.split(":")[0] for d in diff} - {"run.name", "run.label", "run.group"} == fields, name
 
 
 def test_snapshot_retrains_differ_from_their_row_only_in_snapshot_every():
@@ -62,7 +62,7 @@ def test_snapshot_retrains_differ_from_their_row_only_in_snapshot_every():
     for path in sorted(glob.glob("configs/*_snapshots.yaml")):
         base = path.replace("_snapshots.yaml", ".yaml")
         diff = config_diff(to_dict(load_config(base)), to_dict(load_config(path)))
-        assert {d.split(":")[0] for d in diff} - {"name", "label", "group"} == {"snapshot_every"}, path
+        assert {d.split(":")[0] for d in diff} - {"run.name", "run.label", "run.group"} == {"run.snapshot_every"}, path
 
 
 def test_round_trip():

@@ -61,7 +61,7 @@ class RandomLearner(LearnerBase):
         return new, {**sums, "live_steps": live.astype(jnp.int32)}
 
     def chunk(self, c: RandomCarry) -> tuple[RandomCarry, dict]:
-        c, m = jax.lax.scan(self.step, c, None, length=self.config.chunk_steps)
+        c, m = jax.lax.scan(self.step, c, None, length=self.config.run.chunk_steps)
         zero = jnp.zeros((), jnp.float32)
         out = self.episode_summary(m)
         out.update(self.progress_summary(c, c.episodes), loss=zero, q_abs_max=zero, epsilon=jnp.float32(1.0))

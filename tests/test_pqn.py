@@ -91,7 +91,7 @@ def test_config_rejects_bad_pqn_fields():
 
 
 def test_make_train_is_pure_and_vmaps_over_seeds(smoke):
-    small = replace(smoke, num_envs=64, chunk_steps=32, agent=replace(smoke.agent, hidden=32, head_hidden=16),
+    small = replace(smoke, num_envs=64, run=replace(smoke.run, chunk_steps=32), agent=replace(smoke.agent, hidden=32, head_hidden=16),
                     pqn=replace(smoke.pqn, total_env_steps=3 * 64 * 16, rollout_steps=16, minibatches=4))
     train = jax.jit(jax.vmap(make_train(small)))
     keys = jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)])
@@ -104,7 +104,7 @@ def test_make_train_is_pure_and_vmaps_over_seeds(smoke):
 def test_resume_in_process_is_bit_identical_and_a_finished_seed_stands_still(tmp_path, smoke):
     # 11 rollouts of 32 steps in chunks of 2: the 6th chunk's second rollout comes after the budget.
     budget = 11 * 32 * 256
-    cfg = replace(smoke, chunk_steps=64, pqn=replace(smoke.pqn, total_env_steps=budget))
+    cfg = replace(smoke, run=replace(smoke.run, chunk_steps=64), pqn=replace(smoke.pqn, total_env_steps=budget))
     full = run_experiment(cfg, [0], tmp_path / "a", progress=False)
     part = run_experiment(cfg, [0], tmp_path / "b", progress=False, max_chunks=2)
     assert part.status == "interrupted"

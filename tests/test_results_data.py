@@ -1,5 +1,5 @@
 """Results are described by data: a reported variant's row label and group are keys of its YAML config
-(`label:`, `group:`), and scripts/make_figures.py reads them from there."""
+(`run.label`, `run.group`), and scripts/make_figures.py reads them from there."""
 
 import glob
 import importlib.util
@@ -22,8 +22,8 @@ def _make_figures():
 
 
 def _own_keys(path: Path) -> dict:
-    """The keys a config file sets itself (not those it inherits)."""
-    return yaml.safe_load(path.read_text()) or {}
+    """The run keys a config file sets itself (not those it inherits)."""
+    return (yaml.safe_load(path.read_text()) or {}).get("run") or {}
 
 
 def test_every_reported_variant_sets_its_label_and_group():
@@ -44,14 +44,14 @@ def test_every_reported_variant_sets_its_label_and_group():
 def test_no_config_inherits_a_label_it_does_not_set():
     # a label names one variant, as `name` does: a child that inherited its parent's would report as the parent
     inherited = [f for f in sorted(glob.glob(str(ROOT / "configs" / "*.yaml")))
-                 if load_config(f).label and "label" not in _own_keys(Path(f))]
+                 if load_config(f).run.label and "label" not in _own_keys(Path(f))]
     assert not inherited, "configs that inherit a row label: " + ", ".join(Path(f).name for f in inherited)
 
 
 def test_make_figures_reads_label_and_group_from_the_yaml(tmp_path, monkeypatch):
-    (tmp_path / "full.yaml").write_text(f"inherit: {ROOT / 'configs' / 'full.yaml'}\nname: full\n"
-                                        "label: Full, relabelled\ngroup: a group of its own\n")
-    (tmp_path / "tiny_variant.yaml").write_text("name: tiny_variant\n")  # no label: its name
+    (tmp_path / "full.yaml").write_text(f"inherit: {ROOT / 'configs' / 'full.yaml'}\nrun:\n  name: full\n"
+                                        "  label: Full, relabelled\n  group: a group of its own\n")
+    (tmp_path / "tiny_variant.yaml").write_text("run:\n  name: tiny_variant\n")  # no label: its name
     monkeypatch.setenv("LFJAX_CONFIGS", str(tmp_path))  # looked up before the shipped configs
     mf = _make_figures()
     assert mf.variant_meta("full") == ("Full, relabelled", "a group of its own")

@@ -66,7 +66,7 @@ def config_record(config: TrainConfig) -> dict:
     """The config as its learner reads it: `to_dict` less the fields the learner `ignored` (a PQN config holds
     no replay section). What a run writes to `config.yaml` and `run.json` and `--print-config` shows;
     `from_dict` reads it back (an absent field takes its default, which the learner does not read)."""
-    return _without(to_dict(config), REGISTRY[config.algorithm].ignored)
+    return _without(to_dict(config), getattr(REGISTRY[config.algorithm], "ignored", {}))
 
 
 def _without(d: dict, dotted: Any, prefix: str = "") -> dict:

@@ -64,7 +64,7 @@ class LearnerBase:
 
     def __init__(self, config: TrainConfig):
         self.config = config
-        self.env = make_training_env(config.env, config.frame_stack, config.num_envs, config.success_window)
+        self.env = make_training_env(config.env, config.frame_stack, config.num_envs, config.run.success_window)
         self.network: QNetwork = network_from_config(config.agent, config.env.num_actions)
         self.obs_dim = config.env.obs_dim * config.frame_stack
 

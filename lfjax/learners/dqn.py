@@ -203,7 +203,7 @@ class DQNLearner(LearnerBase):
     # -- one compiled chunk -------------------------------------------------------------------------------
     def chunk(self, c: DQNCarry) -> tuple[DQNCarry, dict]:
         """`chunk_steps` vector steps in one scan → (carry, metrics aggregated over the chunk)."""
-        c, m = jax.lax.scan(lambda carry, _: self.step(carry), c, None, length=self.config.chunk_steps)
+        c, m = jax.lax.scan(lambda carry, _: self.step(carry), c, None, length=self.config.run.chunk_steps)
         n_upd = jnp.maximum(jnp.sum(m["updated"]), 1)
         out = self.episode_summary(m, extra=("updated",))
         for k in ("loss", "q_mean", "td_abs", "grad_norm"):

@@ -3,7 +3,7 @@ leader–follower task, top to bottom, as a second learner beside `lfjax.learner
 
     learner = PQNLearner(config)          # config.algorithm == "pqn"
     carry = learner.init(key)             # pure, one seed
-    carry, metrics = learner.chunk(carry) # pure: config.chunk_steps vector steps in one scan
+    carry, metrics = learner.chunk(carry) # pure: config.run.chunk_steps vector steps in one scan
 
 One iteration (all inside the scan, nothing decided in Python):
     rollout: T vector steps over E auto-resetting envs, ε-greedy on the current network (ε from the
@@ -206,7 +206,7 @@ class PQNLearner(LearnerBase):
     def chunk(self, c: PQNCarry) -> tuple[PQNCarry, dict]:
         """`chunk_steps / rollout_steps` iterations in one scan → (carry, metrics aggregated over the chunk)."""
         cfg = self.config
-        n_iter = cfg.chunk_steps // cfg.pqn.rollout_steps
+        n_iter = cfg.run.chunk_steps // cfg.pqn.rollout_steps
         c, m = jax.lax.scan(lambda carry, _: self.iteration(carry), c, None, length=n_iter)
         live = m["live_steps"] > 0  # [n_iter]
         n_live = jnp.maximum(jnp.sum(live), 1)
