@@ -91,7 +91,8 @@ def test_config_rejects_bad_pqn_fields():
 
 
 def test_make_train_is_pure_and_vmaps_over_seeds(smoke):
-    small = replace(smoke, num_envs=64, run=replace(smoke.run, chunk_steps=32), agent=replace(smoke.agent, hidden=32, head_hidden=16),
+    small = replace(smoke, num_envs=64, run=replace(smoke.run, chunk_steps=32),
+                    agent=replace(smoke.agent, hidden=32, head_hidden=16),
                     pqn=replace(smoke.pqn, total_env_steps=3 * 64 * 16, rollout_steps=16, minibatches=4))
     train = jax.jit(jax.vmap(make_train(small)))
     keys = jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)])
