@@ -5,7 +5,7 @@ Inputs: results/runs/<variant>/seed<k>/{policy.msgpack, log.jsonl.gz} (trained p
 baseline controllers. Outputs: results/table2.json, results/table2.md, results/figures/{fig3_success.png,
 learning_curves.png}. Every policy is re-evaluated with the fixed evaluation key (cached per policy file
 hash in results/eval_cache/, so a rerun with unchanged policies is fast). Each row's label and group (which
-figure panel and table block it is in) are `label:` and `group:` of its configs/<variant>.yaml.
+figure panel and table block it is in) are `run.label` and `run.group` of its configs/<variant>.yaml.
 
     python scripts/make_figures.py [--episodes 500] [--variants full,no_per]
 """
@@ -26,7 +26,7 @@ from lfjax.monitor import log_file, read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
-# A row's label and group are data: `label:` and `group:` in configs/<variant>.yaml (`variant_meta`). The
+# A row's label and group are data: `run.label` and `run.group` in configs/<variant>.yaml (`variant_meta`). The
 # groups this script lays out: the paper-protocol rows (their own figure panels and phase table), the PQN block.
 PAPER_GROUP, PQN_GROUP = "paper protocol", "PQN"
 # The order of the rows in every table and figure (a variant not listed follows, by name): the paper's protocol,
