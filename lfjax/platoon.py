@@ -47,27 +47,28 @@ def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SO
                  topologies: Iterable[str] = ("predecessor", "leader"),
                  success_modes: Iterable[str] = ("leader", "platoon"), num_episodes: int = 200,
                  key: jax.Array | None = None, progress: Any = None,
-                 burst_lengths: Iterable[float] = (0.0,)) -> list[dict[str, Any]]:
+                 burst_lengths: Iterable[float] = (0.0,), follower_laws: Iterable[str] = ("pd",)
+                 ) -> list[dict[str, Any]]:
     """Evaluate every policy in every cell → one row per cell: the cell's coordinates and `ROW_METRICS`.
     Every cell uses the same evaluation key (common random numbers across cells). `burst_lengths` > 0 loses
     each cell's `packet_loss` in bursts of that mean length (Gilbert–Elliott, world.md §17); a lossless cell
-    is run once, at 0."""
+    is run once, at 0. `follower_laws` are `EnvConfig.follower_law`s (world.md §17)."""
     import lfjax.evaluate  # noqa: F401  (registers the module)
 
     ev = sys.modules["lfjax.evaluate"]
     rows = []
     cells = itertools.product(policies.items(), num_followers, topologies, success_modes, geometries,
-                              packet_losses, burst_lengths)
-    for (name, policy), n, topology, mode, geometry, loss, burst in cells:
+                              packet_losses, burst_lengths, follower_laws)
+    for (name, policy), n, topology, mode, geometry, loss, burst, law in cells:
         if burst > 0 and loss == 0:
             continue
         # the burst chain is compiled only where it is used: burst-free cells run today's program
         cfg = dataclasses.replace(base_env_config(policy), num_followers=int(n), follower_topology=topology,
-                                  success_mode=mode, bursts=burst > 0)
+                                  success_mode=mode, bursts=burst > 0, follower_law=law)
         dist = channel_distribution(geometry, float(loss), tau_delay=cfg.tau_delay, burst_length=float(burst))
         m = ev.evaluate(policy, dist, num_episodes=num_episodes, key=key, env_config=cfg)
         row = {"policy": name, "geometry": geometry, "num_followers": int(n), "packet_loss": float(loss),
-               "burst_length": float(burst), "topology": topology, "success_mode": mode}
+               "burst_length": float(burst), "topology": topology, "success_mode": mode, "follower_law": law}
         row.update({k: m[k] for k in ROW_METRICS})
         rows.append(row)
         if progress is not None:

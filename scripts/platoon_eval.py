@@ -39,11 +39,13 @@ def _load(spec: str):
     return name, lfjax.load_policy(file)
 
 
-CELL = ("geometry", "num_followers", "packet_loss", "burst_length", "topology", "success_mode")  # a row's coordinates
+CELL = ("geometry", "num_followers", "packet_loss", "burst_length", "topology", "success_mode",
+        "follower_law")  # a row's coordinates
 
 
 def _coord(r: dict, k: str):
-    return r.get(k, 0.0) if k == "burst_length" else r[k]  # grids made before bursts existed have none
+    # grids made before bursts and follower laws existed have neither
+    return r.get(k, {"burst_length": 0.0, "follower_law": "pd"}[k]) if k in ("burst_length", "follower_law") else r[k]
 
 
 def channel_of(r: dict) -> tuple[float, float]:
@@ -80,6 +82,8 @@ def table(rows: list[dict], geometry: str = "hard") -> str:
     """Markdown: per policy, topology and N, success (leader mode / platoon mode) at each packet loss, and the
     largest string gain (platoon mode, no loss; ≤ 1: string-stable)."""
     losses = sorted({channel_of(r) for r in rows})
+    law = lambda r: "" if r.get("follower_law", "pd") == "pd" else f", {r['follower_law']}"  # noqa: E731
+    rows = [{**r, "policy": r["policy"] + law(r)} for r in rows]
     cell = {(r["policy"], r["topology"], r["num_followers"], r["success_mode"], channel_of(r)): r
             for r in rows if r["geometry"] == geometry}
     head = ("| policy | topology | N | " + " | ".join(f"success % {channel_label(x)}: leader / platoon" for x in losses)
@@ -148,6 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--geometry", nargs="+", default=["hard", "generalization"])
     ap.add_argument("--followers", nargs="+", type=int, default=list(range(1, 7)))
     ap.add_argument("--packet-loss", nargs="+", type=float, default=[0.0, 0.1, 0.3])
+    ap.add_argument("--follower-law", nargs="+", default=["pd"], help="EnvConfig.follower_law: pd | pd_predict")
     ap.add_argument("--burst-length", nargs="+", type=float, default=[0.0],
                     help="mean loss-burst lengths, messages (0: independent losses; Gilbert–Elliott, world.md §17)")
     ap.add_argument("--topology", nargs="+", default=["predecessor", "leader"])
@@ -169,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         key = None if args.seed is None else jax.random.PRNGKey(args.seed)
         rows = platoon_grid(policies, args.geometry, args.followers, args.packet_loss, args.topology,
                             args.success_mode, args.episodes, key, burst_lengths=args.burst_length,
+                            follower_laws=args.follower_law,
                             progress=lambda r: print(f"{r['policy']:>16} {r['geometry']:>14} N={r['num_followers']} "
                                                      f"loss={r['packet_loss']:.2f} burst={r['burst_length']:g} "
                                                      f"{r['topology']:>11} "

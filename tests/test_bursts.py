@@ -115,3 +115,32 @@ def test_the_platoon_grid_has_a_burst_axis():
                         packet_losses=(0.0, 0.3), topologies=("leader",), success_modes=("platoon",),
                         num_episodes=4, burst_lengths=(0.0, 5.0))
     assert [(r["packet_loss"], r["burst_length"]) for r in rows] == [(0.0, 0.0), (0.3, 0.0), (0.3, 5.0)]
+
+
+# ------------------------------------------------------------------ the graceful-degradation follower law
+
+
+def test_pd_predict_is_the_paper_s_law_while_nothing_is_lost():
+    params = geo.fixed_geometry(delay_min=2, delay_max=4)  # jitter, no loss
+    pd, _ = _rollout(EnvConfig(num_followers=3), params)
+    pr, _ = _rollout(EnvConfig(num_followers=3, follower_law="pd_predict"), params)
+    for name in ("leader", "follower", "obs", "reward", "received"):
+        assert np.array_equal(getattr(pd, name), getattr(pr, name)), name
+    assert np.array_equal(pr.link_estimate, pr.received)
+
+
+def test_dead_reckoning_moves_the_last_message_on_at_the_sender_s_speed():
+    """A sender driving straight at 0.3 m/s along x whose messages stop: the estimate keeps moving."""
+    dt = 0.1
+    prev = jnp.array([[1.0, 2.0, 0.0]])
+    received = jnp.array([[1.03, 2.0, 0.0]])  # one step later: 0.3 m/s
+    est = fol.dead_reckon(received, jnp.array([10]), prev, jnp.array([9]), jnp.int32(20), jnp.int32(4), dt)
+    # the message is 10 steps old, 6 beyond the largest delay: 0.6 s at 0.3 m/s = 0.18 m on
+    assert np.allclose(est, [[1.03 + 0.18, 2.0, 0.0]], atol=1e-6)
+    fresh = fol.dead_reckon(received, jnp.array([16]), prev, jnp.array([15]), jnp.int32(20), jnp.int32(4), dt)
+    assert np.array_equal(fresh, received)
+
+
+def test_a_bad_follower_law_is_refused():
+    with pytest.raises(ValueError, match=r"EnvConfig.follower_law must be one of \['pd', 'pd_predict'\]"):
+        EnvConfig(follower_law="cacc")

@@ -15,6 +15,7 @@ from lfjax.env.reward import RewardConfig
 
 MAX_FOLLOWERS = 8
 TOPOLOGIES = ("leader", "predecessor")
+FOLLOWER_LAWS = ("pd", "pd_predict")
 SUCCESS_MODES = ("leader", "platoon")
 FOLLOWER_OBS = ("first", "first_and_last")
 TRAIL_SPACING = 0.25  # × d_des, breadcrumb spacing of the leader topology's received path
@@ -48,6 +49,9 @@ class EnvConfig:
     # Platoons (world.md §17)
     num_followers: int = 1  # N followers in a chain behind the leader
     follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
+    # "pd": eq. 4 on the newest message (the paper's); "pd_predict": eq. 4 on the sender's pose dead-reckoned
+    # through lost messages (graceful degradation, §17; the same as "pd" while nothing is lost)
+    follower_law: str = "pd"
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
     bursts: bool = False  # compile the Gilbert–Elliott loss chain (§17): EnvParams.burst_length then applies
@@ -106,6 +110,7 @@ class EnvConfig:
         need("num_followers", isinstance(self.num_followers, int) and not isinstance(self.num_followers, bool)
              and 1 <= self.num_followers <= MAX_FOLLOWERS, f"an int in [1, {MAX_FOLLOWERS}]")
         need("follower_topology", self.follower_topology in TOPOLOGIES, f"one of {sorted(TOPOLOGIES)}")
+        need("follower_law", self.follower_law in FOLLOWER_LAWS, f"one of {sorted(FOLLOWER_LAWS)}")
         need("success_mode", self.success_mode in SUCCESS_MODES, f"one of {sorted(SUCCESS_MODES)}")
         need("follower_obs", self.follower_obs in FOLLOWER_OBS, f"one of {sorted(FOLLOWER_OBS)}")
         need("velocity_obs", isinstance(self.velocity_obs, bool), "a bool")

@@ -76,6 +76,10 @@ class EnvState:
     command_history: jax.Array | None = None  # [R, MAX_LAG_STEPS + 1, 2] each robot's commands, newest first
     robot_dynamics: dyn.RobotDynamics | None = None  # this episode's [R] limits, lags and time constants
     link_bad: jax.Array | None = None  # [N] bool, each link's Gilbert–Elliott state (EnvConfig.bursts; §17)
+    # follower_law "pd_predict" (§17); None otherwise: the message before the newest, and the sender poses used
+    received_prev: jax.Array | None = None  # [N, 3]
+    received_prev_step: jax.Array | None = None  # [N] int32
+    link_estimate: jax.Array | None = None  # [N, 3] each follower's estimate of its sender's pose
 
 
 class Command(NamedTuple):
@@ -101,6 +105,9 @@ class Links(NamedTuple):
     trail: jax.Array | None  # [N, K, 2]
     targets: jax.Array  # [N, 2] each follower's virtual target
     link_bad: jax.Array | None  # [N] bool, the burst chain's states (None without bursts)
+    prev: jax.Array | None  # [N, 3] the message before the newest ("pd_predict")
+    prev_step: jax.Array | None  # [N]
+    estimate: jax.Array | None  # [N, 3] the sender poses the targets come from ("pd_predict")
 
 
 class Motion(NamedTuple):
@@ -135,7 +142,8 @@ class LeaderFollowerEnv:
 
     def follower_targets(self, state: EnvState) -> jax.Array:
         """The points [N, 2] the followers chased on the last step (at reset: their start positions)."""
-        return chain.targets(self.config, state.received, state.trail)
+        senders = state.received if state.link_estimate is None else state.link_estimate
+        return chain.targets(self.config, senders, state.trail)
 
     def _observed_scan(self, key: jax.Array, leader: jax.Array, segments: jax.Array, f: flt.FaultParams) -> jax.Array:
         """What the faulty LiDAR reports: a scan at heading θ + scan_offset, with noise and dropout → [N]."""
@@ -184,7 +192,15 @@ class LeaderFollowerEnv:
             delay_arrival=jnp.zeros((n, length_), jnp.int32),  # the start fill counts as received at step 0
             received=sent, received_step=jnp.zeros((n,), jnp.int32), trail=trail, leader_arrived=false,
             velocity=velocity, command_history=history, robot_dynamics=robot_dynamics, link_bad=link_bad,
+            **self._start_estimate(sent),
         )
+
+    def _start_estimate(self, sent: jax.Array) -> dict:
+        """The graceful-degradation law's state at reset: the start fill as both messages (no motion)."""
+        if self.config.follower_law != "pd_predict":
+            return {}
+        zero = jnp.zeros(sent.shape[:1], jnp.int32)
+        return dict(received_prev=sent, received_prev_step=zero, link_estimate=sent)
 
     def _start_faults(self, key: jax.Array, leader: jax.Array, segments: jax.Array, faults: flt.FaultParams,
                       ranges: jax.Array) -> tuple[flt.FaultParams, jax.Array]:
@@ -234,7 +250,8 @@ class LeaderFollowerEnv:
             trail=links.trail,
             leader_arrived=state.leader_arrived | (progress.at_goal & (cfg.success_mode == "platoon")),
             velocity=motion.velocity, command_history=motion.history, robot_dynamics=state.robot_dynamics,
-            link_bad=links.link_bad,
+            link_bad=links.link_bad, received_prev=links.prev, received_prev_step=links.prev_step,
+            link_estimate=links.estimate,
         )
 
     def _leader_command(self, key: jax.Array, state: EnvState, action: jax.Array) -> Command:
@@ -270,8 +287,13 @@ class LeaderFollowerEnv:
         trail = state.trail
         if cfg.follower_topology == "leader":
             trail = jax.vmap(fol.trail_push, in_axes=(0, 0, None))(trail, received[:, :2], chain.trail_spacing(cfg))
-        return Links(buffer, head, arrival, received, received_step, trail, chain.targets(cfg, received, trail),
-                     link_bad)
+        prev, prev_step, estimate, senders = state.received_prev, state.received_prev_step, None, received
+        if cfg.follower_law == "pd_predict":
+            prev, prev_step = fol.shift_history(state.received, state.received_step, received_step, prev, prev_step)
+            estimate = senders = fol.dead_reckon(received, received_step, prev, prev_step, state.step_count + 1,
+                                                 params.delay_max, cfg.dt)
+        return Links(buffer, head, arrival, received, received_step, trail, chain.targets(cfg, senders, trail),
+                     link_bad, prev, prev_step, estimate)
 
     def _move(self, state: EnvState, cmd: Command, targets: jax.Array) -> Motion:
         """The followers' eq.-4 PD commands towards `targets` [N, 2], then every robot moves one dt: exact

@@ -5,7 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from lfjax.env.kinematics import wrap_angle
+from lfjax.env.kinematics import unicycle_step, wrap_angle
 
 
 def init_delay_buffer(leader_pose: jax.Array, tau_delay: int) -> tuple[jax.Array, jax.Array]:
@@ -114,6 +114,30 @@ def burst_step(key: jax.Array, bad: jax.Array, packet_loss: jax.Array, burst_len
     to_bad, to_good = burst_probabilities(packet_loss, burst_length)
     u = jax.random.uniform(jax.random.fold_in(key, BURST_STREAM), bad.shape)
     return jnp.where(bad, u >= to_good, u < to_bad)
+
+
+def shift_history(old: jax.Array, old_step: jax.Array, new_step: jax.Array, prev: jax.Array,
+                  prev_step: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """The message before the newest, per link: the old newest [N, 3] (sent at old_step [N]) where a newer one
+    arrived (new_step > old_step), else the one kept (prev, prev_step)."""
+    moved = new_step > old_step  # [N]
+    return jnp.where(moved[:, None], old, prev), jnp.where(moved, old_step, prev_step)
+
+
+def dead_reckon(received: jax.Array, received_step: jax.Array, prev: jax.Array, prev_step: jax.Array,
+                t: jax.Array, delay_max: jax.Array, dt: float) -> jax.Array:
+    """Each link's estimate [N, 3] of its sender's pose, for the graceful-degradation law (world.md §17): the
+    newest message, moved on at the sender's (v, ω) estimated from the last two messages, by as many steps as
+    it is older than the channel's largest delay (0 while nothing is lost: then the message itself)."""
+    span = (received_step - prev_step).astype(jnp.float32) * dt  # [N] s between the two messages
+    ok = span > 0
+    span = jnp.where(ok, span, 1.0)
+    d = received[:, :2] - prev[:, :2]  # [N, 2]
+    v = jnp.where(ok, (d[:, 0] * jnp.cos(prev[:, 2]) + d[:, 1] * jnp.sin(prev[:, 2])) / span, 0.0)
+    omega = jnp.where(ok, wrap_angle(received[:, 2] - prev[:, 2]) / span, 0.0)
+    gap = jnp.maximum(t - received_step - delay_max, 0).astype(jnp.float32) * dt  # [N] s beyond the delay
+    moved = jax.vmap(unicycle_step)(received, v, omega, gap)  # exact arcs of `gap` s
+    return jnp.where((gap > 0)[:, None], moved, received)  # the message itself, bit for bit, while none is lost
 
 
 def channel_step(buffer: jax.Array, head: jax.Array, arrival: jax.Array, received: jax.Array,
