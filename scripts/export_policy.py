@@ -38,7 +38,6 @@ from lfjax_runtime.policy import FORMAT, POLICY_JSON, WEIGHTS_FILE  # noqa: E402
 
 ONNX_OPSET = 17  # the first opset with LayerNormalization
 ONNX_IR_VERSION = 8  # the oldest IR that carries opset 17, so older onnxruntime builds load the graph
-V_PREV_SCALE, OMEGA_PREV_SCALE = 0.5, 1.0  # lfjax.env.observation.observe divides the previous command by these
 
 
 def sha256(path: Path) -> str:
@@ -140,6 +139,7 @@ def export(run: Path, out: Path, onnx_path: Path | None = None, command: str | N
     from lfjax.config import to_dict
     from lfjax.env.actions import action_table
     from lfjax.env.lidar import beam_offsets
+    from lfjax.env.observation import OMEGA_SCALE, V_SCALE  # what observe divides the previous command by
     from lfjax.policy import POLICY_FILE, load_policy
     from lfjax.provenance import git_commit, package_dirty
 
@@ -168,7 +168,7 @@ def export(run: Path, out: Path, onnx_path: Path | None = None, command: str | N
             "num_beams": env.num_beams, "fov": env.fov, "max_range": env.max_range,
             "beam_angles": np.asarray(beam_offsets(env.num_beams, env.fov)).tolist(),
             "obs_pos_scale": env.obs_pos_scale, "obs_dlf_scale": env.obs_dlf_scale,
-            "v_prev_scale": V_PREV_SCALE, "omega_prev_scale": OMEGA_PREV_SCALE, "target_mode": env.target_mode,
+            "v_prev_scale": V_SCALE, "omega_prev_scale": OMEGA_SCALE, "target_mode": env.target_mode,
             "velocity": env.velocity_obs,
             "frame_layout": list(env.obs_layout.frame_names),  # the env's own table (lfjax.env.observation)
         },

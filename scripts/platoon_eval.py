@@ -43,9 +43,11 @@ CELL = ("geometry", "num_followers", "packet_loss", "burst_length", "topology", 
         "follower_law")  # a row's coordinates
 
 
+ADDED_COORDS = {"burst_length": 0.0, "follower_law": "pd"}  # what grids made before these coordinates existed ran
+
+
 def _coord(r: dict, k: str):
-    # grids made before bursts and follower laws existed have neither
-    return r.get(k, {"burst_length": 0.0, "follower_law": "pd"}[k]) if k in ("burst_length", "follower_law") else r[k]
+    return r.get(k, ADDED_COORDS[k]) if k in ADDED_COORDS else r[k]
 
 
 def channel_of(r: dict) -> tuple[float, float]:

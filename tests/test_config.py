@@ -162,3 +162,11 @@ def test_channel_section_reaches_the_training_distribution():
         assert float(dist.sample(jax.random.PRNGKey(0)).packet_loss) == pytest.approx(0.2)
     off = make_learner(load_config("configs/smoke.yaml")).distribution(jax.numpy.zeros((), jax.numpy.int32))
     assert off.channel is None
+
+
+def test_a_config_recorded_before_the_run_section_is_read_into_it():
+    old = {k: v for k, v in to_dict(load_config("pqn")).items() if k != "run"}
+    old.update(name="pqn", chunk_steps=640, snapshot_every=2)  # the top-level layout of every earlier run record
+    cfg = from_dict(old)
+    assert (cfg.run.name, cfg.run.chunk_steps, cfg.run.snapshot_every) == ("pqn", 640, 2)
+    assert load_config("pqn", {"chunk_steps": 640}).run.chunk_steps == 640
