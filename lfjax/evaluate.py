@@ -354,12 +354,13 @@ def evaluate_many(
     params: geo.EnvParams | str = "hard",
     num_episodes: int = 500,
     key: jax.Array | None = None,
-    env_config: EnvConfig | None = None,
+    *,
     faults: FaultParams | dict | None = None,
     dynamics: DynamicsConfig | str | None = None,
 ) -> list[dict[str, Any]]:
     """`evaluate` for several learned policies of one architecture (seeds, snapshots) on the same episodes, in
-    one compiled program vmapped over their parameters → one metrics dict per policy."""
+    one compiled program vmapped over their parameters → one metrics dict per policy. The arguments are
+    `evaluate`'s; the env config is the policies' own (they share one), and faults and dynamics are named."""
     if not policies or not all(isinstance(p, Policy) for p in policies):
         raise ValueError("evaluate_many needs a non-empty list of Policy objects")
     ref = policies[0]
@@ -367,7 +368,7 @@ def evaluate_many(
     if any(p.network != ref.network or p.frame_stack != ref.frame_stack or nominal(p) != nominal(ref)
            for p in policies):
         raise ValueError("evaluate_many needs policies of one architecture (network, frame_stack, env config)")
-    dist, env_config, key = _setting(ref, params, num_episodes, key, env_config, faults, dynamics)
+    dist, env_config, key = _setting(ref, params, num_episodes, key, None, faults, dynamics)
     policy_key, act, _ = _policy_program(ref)
     run = _compiled_batch(policy_key, _Uncompared(act), ref.frame_stack, env_config, num_episodes)
     stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *[p.params for p in policies])

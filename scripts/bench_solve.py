@@ -26,6 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--config", default=str(ROOT / "configs" / "pqn.yaml"))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config override passed on to scripts/run.py (repeatable), e.g. run.snapshot_every=2")
     ap.add_argument("--seed", default="0..4", help="'0..4', '0,2,5' or '3'")
     ap.add_argument("--episodes", type=int, default=500, help="greedy episodes per seed and geometry (solved: 500)")
     ap.add_argument("--limit-s", type=float, default=120.0, help="wall-clock limit per seed")
@@ -53,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(out, ignore_errors=True)
         cmd = [sys.executable, str(ROOT / "scripts" / "run.py"), "--config", args.config, "--seed", str(s),
                "--out", str(out), "--no-progress", "--eval-episodes", str(args.episodes)]
+        cmd += [a for kv in args.set for a in ("--set", kv)]
         t = time.perf_counter()
         res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
         wall = time.perf_counter() - t

@@ -5,7 +5,8 @@ Inputs: results/runs/<variant>/seed<k>/{policy.msgpack, log.jsonl.gz} (trained p
 baseline controllers. Outputs: results/table2.json, results/table2.md, results/figures/{fig3_success.png,
 learning_curves.png}. Every policy is re-evaluated with the fixed evaluation key (cached per policy file
 hash in results/eval_cache/, so a rerun with unchanged policies is fast). Each row's label and group (which
-figure panel and table block it is in) are `run.label` and `run.group` of its configs/<variant>.yaml.
+figure panel and table block it is in) are `run.label` and `run.group` of its configs/<variant>.yaml (or of
+the run folder's variant.yaml, for a row trained from another config with a command-line flag).
 
     python scripts/make_figures.py [--episodes 500] [--variants full,no_per]
 """
@@ -20,13 +21,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from lfjax.analysis import GEOMETRIES, aggregate, paper_reference, performance_profiles, snapshot_aggregate
 from lfjax.monitor import log_file, read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
-# A row's label and group are data: `run.label` and `run.group` in configs/<variant>.yaml (`variant_meta`). The
+# A row's label and group are data: `run.label` and `run.group` in configs/<variant>.yaml, or the run folder's
+# variant.yaml where the row has no config of its own (`variant_meta`). The
 # groups this script lays out: the paper-protocol rows (their own figure panels and phase table), the PQN block.
 PAPER_GROUP, PQN_GROUP = "paper protocol", "PQN"
 # The order of the rows in every table and figure (a variant not listed follows, by name): the paper's protocol,
@@ -45,7 +48,7 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
                                           "beats the paper's?"}
 # Paper rows drawn a second time (new seeds, another machine), listed beside the first draw.
 REDRAWN = {"full_snapshots": "Full retrained: a second draw of 5 seeds on the AMD machine with a policy snapshot "
-                             "every 10 chunks (configs/full_snapshots.yaml = full.yaml + run.snapshot_every: 10)"}
+                             "every 10 chunks (configs/full.yaml with --snapshot-every 10)"}
 # The "changes" column of the PQN block (configs/pqn*.yaml: the paper's ablations under the second learner).
 PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)",
                "pqn_uniform_actions": "No Golden Ratio (uniform table)", "pqn_plain_head": "No Dueling (plain head)",
@@ -217,14 +220,19 @@ def reported_variants(runs: Path, only: list[str] | None = None) -> list[str]:
 @functools.cache
 def variant_meta(name: str) -> tuple[str, str]:
     """(label, group) of a variant: `label` (empty: `name`) and `group` of its shipped config, the YAML of that
-    name (`lfjax.config.config_dirs`: `$LFJAX_CONFIGS` first). A run's saved config.yaml is not read: runs
-    saved before the fields existed lack them. No shipped config of that name: `UNCONFIGURED`."""
+    name (`lfjax.config.config_dirs`: `$LFJAX_CONFIGS` first); else those of the run folder's `variant.yaml`
+    (a row trained from another config with a command-line flag, e.g. `--snapshot-every`). A run's saved
+    config.yaml is not read: runs saved before the fields existed lack them. Neither: `UNCONFIGURED`."""
     from lfjax.config import available_configs, load_config
 
-    if name not in available_configs():
-        return UNCONFIGURED[0].format(name=name), UNCONFIGURED[1]
-    config = load_config(name)
-    return config.run.label or config.run.name, config.run.group
+    if name in available_configs():
+        config = load_config(name)
+        return config.run.label or config.run.name, config.run.group
+    described = RESULTS / "runs" / name / "variant.yaml"
+    if described.is_file():
+        meta = yaml.safe_load(described.read_text())
+        return meta.get("label") or name, meta.get("group", "")
+    return UNCONFIGURED[0].format(name=name), UNCONFIGURED[1]
 
 
 def _label(v: str) -> str:

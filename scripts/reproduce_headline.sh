@@ -20,7 +20,7 @@ for step in "${steps[@]}"; do
   case "$step" in
     1) python scripts/bench_solve.py --config configs/pqn.yaml --seed 0..7 --out results/pqn_solve.json --runs results/runs/pqn ;;
     2) rm -rf "$RUNS/tts"
-       python scripts/bench_solve.py --config configs/pqn_snapshots.yaml --seed 0..4 --out "$RUNS/tts/solve.json" --runs "$RUNS/tts/pqn" ;;
+       python scripts/bench_solve.py --config configs/pqn.yaml --set run.snapshot_every=2 --seed 0..4 --out "$RUNS/tts/solve.json" --runs "$RUNS/tts/pqn" ;;
     3) python scripts/time_to_solve.py --run "pqn=$RUNS/tts/pqn" --out results/time_to_solve.json --figure results/figures/time_to_solve.png ;;
     4) rm -rf results/eval_cache
        python scripts/make_figures.py --episodes 500 > /dev/null ;;

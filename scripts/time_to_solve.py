@@ -2,7 +2,7 @@
 """Time to solve: greedy Hard and fresh-geometry success of a run's policy snapshots against the wall-clock
 seconds (and env steps) of training at which each was taken. Prints a table, writes JSON and a figure.
 
-    python scripts/bench_solve.py --config configs/pqn_snapshots.yaml --seed 0..4 \\
+    python scripts/bench_solve.py --config configs/pqn.yaml --set run.snapshot_every=2 --seed 0..4 \\
         --out $LFJAX_RUNS/tts/solve.json --runs $LFJAX_RUNS/tts/pqn      # seeds trained alone, with snapshots
     python scripts/time_to_solve.py --run pqn=$LFJAX_RUNS/tts/pqn \\
         --out results/time_to_solve.json --figure results/figures/time_to_solve.png

@@ -33,7 +33,6 @@ def test_variants_differ_from_paper_only_where_named():
         "vanilla_dqn": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update", "replay.prioritized"},
         "full_beta1": {"replay.beta_start", "run.snapshot_every"},
         "full_lr_quarter": {"agent.lr", "run.snapshot_every"},
-        "full_snapshots": {"run.snapshot_every"},
         "no_dueling_beta1": {"agent.dueling", "replay.beta_start", "run.snapshot_every"},
         "vanilla_dqn_no_layernorm": {"frame_stack", "agent.dueling", "agent.double_q", "agent.target_update",
                                      "replay.prioritized", "agent.layer_norm"},
@@ -46,7 +45,7 @@ def test_variants_differ_from_paper_only_where_named():
 
 def test_pqn_ablations_differ_from_pqn_only_where_named():
     pqn = to_dict(load_config("configs/pqn.yaml"))
-    expect = {"pqn_snapshots": {"run.snapshot_every"}, "pqn_no_stacking": {"frame_stack"},
+    expect = {"pqn_no_stacking": {"frame_stack"},
               "pqn_uniform_actions": {"env.action_table"}, "pqn_plain_head": {"agent.dueling"},
               "pqn_no_layernorm": {"agent.layer_norm"},
               "pqn_curriculum": {"curriculum.enabled", "curriculum.phase1_end", "curriculum.phase2_end"},
@@ -55,14 +54,6 @@ def test_pqn_ablations_differ_from_pqn_only_where_named():
     for name, fields in expect.items():
         diff = config_diff(pqn, to_dict(load_config(f"configs/{name}.yaml")))
         assert {d.split(":")[0] for d in diff} - {"run.name", "run.label", "run.group"} == fields, name
-
-
-def test_snapshot_retrains_differ_from_their_row_only_in_snapshot_every():
-    # a row's snapshot retrain must train the row's program, or its snapshots score another learner
-    for path in sorted(glob.glob("configs/*_snapshots.yaml")):
-        base = path.replace("_snapshots.yaml", ".yaml")
-        diff = config_diff(to_dict(load_config(base)), to_dict(load_config(path)))
-        assert {d.split(":")[0] for d in diff} - {"run.name", "run.label", "run.group"} == {"run.snapshot_every"}, path
 
 
 def test_round_trip():

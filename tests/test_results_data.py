@@ -31,6 +31,10 @@ def test_every_reported_variant_sets_its_label_and_group():
     missing = []
     for v in sorted(set(mf.reported_variants(RUNS)) | set(mf.ROW_ORDER)):
         path = ROOT / "configs" / f"{v}.yaml"
+        if not path.is_file() and (RUNS / v / "variant.yaml").is_file():
+            meta = yaml.safe_load((RUNS / v / "variant.yaml").read_text())
+            missing += [f"{v}/variant.yaml: {k}" for k in ("label", "group") if not meta.get(k)]
+            continue
         if not path.is_file():
             # a validation-selected copy of a configured run (scripts/select_policy.py) has no config of its own
             seeds = sorted((RUNS / v).glob("seed*"))
@@ -39,6 +43,33 @@ def test_every_reported_variant_sets_its_label_and_group():
         own = _own_keys(path)
         missing += [f"configs/{v}.yaml: {k}" for k in ("label", "group") if not own.get(k)]
     assert not missing, "reported variants without their row label or group: " + ", ".join(missing)
+
+
+def test_a_row_without_a_config_is_the_program_its_variant_yaml_names():
+    # a row trained with a flag (variant.yaml: a shipped config + --snapshot-every) must be that config's
+    # program, or its snapshots score another learner: every recorded leg equals it but for the run's names
+    from lfjax.config import config_diff, to_dict
+
+    described = sorted(RUNS.glob("*/variant.yaml"))
+    assert len(described) >= 8
+    for path in described:
+        meta = yaml.safe_load(path.read_text())
+        config = to_dict(load_config(meta["config"]))
+        config["run"] |= {"name": path.parent.name, "snapshot_every": meta["snapshot_every"]}
+        for record in sorted(path.parent.glob("config*.yaml")):
+            diff = config_diff(config, to_dict(load_config(str(record))))
+            assert {d.split(":")[0] for d in diff} <= {"run.label", "run.group"}, (record, diff)
+        assert not (ROOT / "configs" / f"{path.parent.name}.yaml").is_file(), f"{path}: and a config of that name"
+
+
+def test_make_figures_reads_a_rows_variant_yaml(tmp_path, monkeypatch):
+    mf = _make_figures()
+    monkeypatch.setattr(mf, "RESULTS", tmp_path)
+    (tmp_path / "runs" / "full_redrawn").mkdir(parents=True)
+    (tmp_path / "runs" / "full_redrawn" / "variant.yaml").write_text("config: full\nsnapshot_every: 3\n"
+                                                                     "label: Full, drawn again\ngroup: ours\n")
+    assert mf.variant_meta("full_redrawn") == ("Full, drawn again", "ours")
+    assert mf.variant_meta("pqn_snapshots") == (mf.UNCONFIGURED[0].format(name="pqn_snapshots"), mf.UNCONFIGURED[1])
 
 
 def test_no_config_inherits_a_label_it_does_not_set():

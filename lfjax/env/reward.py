@@ -16,18 +16,18 @@ REWARD_TERMS = ("r_prog", "r_orient", "r_vel", "r_check", "r_smooth", "r_lidar",
 class RewardConfig:
     """Coefficients of eq. 5 (all D in world.md §8 except the checkpoint bonuses, d_saf and the quartic form)."""
 
-    progress: float = 10.0
-    orient: float = 0.1
-    vel_bonus: float = 0.05
-    stall_penalty: float = 0.1
-    gap_bonus: float = 10.0
-    door_bonus: float = 20.0
-    smooth: float = 0.05
-    lidar: float = 2.0
-    d_saf: float = 0.65
-    safety: float = 1.0
-    success: float = 100.0
-    collision: float = 100.0
+    progress: float = 10.0  # k_prog, per m of path length gained (r_prog)
+    orient: float = 0.1  # k_or, times the cosine of the bearing to the current target (r_orient)
+    vel_bonus: float = 0.05  # paid while the commanded v > 0 (r_vel)
+    stall_penalty: float = 0.1  # charged while the commanded v <= 0 (r_vel)
+    gap_bonus: float = 10.0  # on the step the leader first passes the gap (r_check)
+    door_bonus: float = 20.0  # on the step it first passes the door (r_check)
+    smooth: float = 0.05  # k_sm, times the squared change of the commanded ω (r_smooth)
+    lidar: float = 2.0  # k_li, times the quartic LiDAR proximity below d_saf (r_lidar)
+    d_saf: float = 0.65  # the safety distance, m, of r_lidar and r_safety
+    safety: float = 1.0  # k_sa, charged while the follower's wall clearance < d_saf (r_safety)
+    success: float = 100.0  # on reaching the goal (r_terminal)
+    collision: float = 100.0  # charged on any collision (r_terminal)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):
