@@ -1,4 +1,4 @@
-"""The `lfjax` command: `lfjax train | evaluate | export | figures` (`lfjax --help`, `lfjax train --help`).
+"""The `lfjax` command: `lfjax train | evaluate | sweep | export | figures` (`lfjax --help`, `lfjax train --help`).
 
     lfjax train                                        # the default: PQN solves the task (about 2 min on 2 cores)
     lfjax train --config pqn --set pqn.total_env_steps=200000 --print-config
@@ -287,11 +287,70 @@ def _run_script(name: str, argv: list[str]) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------------------------------------
+# sweep
+
+
+def sweep_parser(prog: str = "lfjax sweep") -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=prog, description="Train configs × seed groups as tasks on Ray (lfjax.sweep); "
+                                 "a re-run skips finished tasks and resumes interrupted ones.")
+    ap.add_argument("--config", action="append", required=True, help="a config to train (repeatable)")
+    ap.add_argument("--seed", default="0", help="the seeds of every config: '0..4' (inclusive), '0,2,5' or '3'")
+    ap.add_argument("--seeds-per-task", type=int, default=1, metavar="K", help="seeds vmapped in one task")
+    ap.add_argument("--out", default=None, help="the sweep's folder: <out>/<run name>/seeds<lo>-<hi>/ per task "
+                                                "(default: $LFJAX_RUNS/sweep)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="an override for every config")
+    ap.add_argument("--snapshot-every", type=int, default=None, metavar="K", help="as in lfjax train")
+    ap.add_argument("--eval-episodes", type=int, default=500, help="as in lfjax train; also the landing's episodes")
+    ap.add_argument("--land", default=None, metavar="DIR", help="copy each finished task into DIR/<run name>/ and score "
+                                                                "its seeds there (e.g. results/runs)")
+    ap.add_argument("--address", default=None, help="a running Ray cluster (default: start a local instance)")
+    ap.add_argument("--workers", type=int, default=1, help="the local instance's CPUs, one task each (default 1: "
+                                                           "one training at a time, as a small machine wants)")
+    ap.add_argument("--cpus-per-task", type=int, default=1, help="CPUs a task asks of the cluster")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap
+
+
+def sweep(argv: list[str] | None = None, prog: str = "lfjax sweep") -> int:
+    args = sweep_parser(prog).parse_args(argv)
+    from lfjax import sweep as sw
+    from lfjax.provenance import command_line
+
+    start = time.perf_counter()
+    try:
+        from lfjax.experiment import parse_seeds
+
+        out = Path(args.out) if args.out else runs_dir() / "sweep"
+        if args.eval_episodes < 0:
+            raise ValueError(f"--eval-episodes must be an int in [0, inf), got {args.eval_episodes}")
+        if args.cpus_per_task < 1:
+            raise ValueError(f"--cpus-per-task must be an int in [1, inf), got {args.cpus_per_task}")
+        passed = [a for kv in args.set for a in ("--set", kv)]
+        passed += ["--snapshot-every", str(args.snapshot_every)] if args.snapshot_every is not None else []
+        tasks = sw.plan(args.config, parse_seeds(args.seed), args.seeds_per_task, out, tuple(passed))
+        ray = sw.start_ray(args.address, args.workers)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    try:
+        rows = sw.sweep(tasks, out / "STOP", ray, args.cpus_per_task, args.eval_episodes,
+                        Path(args.land) if args.land else None, progress=not args.no_progress)
+    finally:
+        ray.shutdown()
+    record = sw.write_record(out, rows, command_line(prog, argv), time.perf_counter() - start)
+    for r in rows:
+        print(f"{r['name']}/{Path(r['out']).name}: {r['status']}" + (f" ({r['seconds']} s)" if r.get("seconds") else ""))
+    print(f"record: {record}")
+    return 1 if any(r["status"] == "failed" for r in rows) else 0
+
+
 SUBCOMMANDS = {
     "train": ("train a config for one or more seeds (scripts/run.py)", lambda a: train(a)),
     "evaluate": ("evaluate policies or a controller (scripts/evaluate.py)", lambda a: evaluate(a)),
     "export": ("export a policy for lfjax_runtime and ONNX (scripts/export_policy.py)",
                lambda a: _run_script("export_policy.py", a)),
+    "sweep": ("train configs × seed groups as tasks on Ray, resumable (lfjax.sweep)", lambda a: sweep(a)),
     "figures": ("regenerate Table 2 and the figures from committed policies (scripts/make_figures.py)",
                 lambda a: _run_script("make_figures.py", a)),
 }
