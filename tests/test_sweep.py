@@ -64,7 +64,8 @@ def test_sweep_on_local_ray_with_two_workers(tmp_path):
     config = load_config("pqn_smoke", parse_overrides([TINY[1], TINY[3]]))
     interrupted = tmp_path / "sweep" / "pqn_smoke" / "seeds0"
     assert run_experiment(config, [0], interrupted, progress=False, max_chunks=1).status == "interrupted"
-    args = ["sweep", "--config", "pqn_smoke", *TINY, "--seed", "0..1", "--workers", "2", "--out", str(tmp_path / "sweep"), "--eval-episodes", "2", "--no-progress"]
+    args = ["sweep", "--config", "pqn_smoke", *TINY, "--seed", "0..1", "--workers", "2", "--out", str(tmp_path / "sweep"),
+            "--eval-episodes", "2", "--no-progress"]
     bad = _lfjax(*args[:-1], "--workers", "0", cwd=tmp_path)
     assert bad.returncode == 2 and "--workers must be an int in [1, inf)" in bad.stderr
     r = _lfjax(*args, "--land", str(tmp_path / "land"), cwd=tmp_path)
