@@ -78,6 +78,7 @@ nav:
   - Using lfjax:
       - The environment: environment.md
       - Training: training.md
+      - Scaling out: scaling.md
       - Evaluation: evaluation.md
       - Deploying a policy: deploying.md
   - Results:

@@ -1,4 +1,4 @@
-"""The `lfjax` command: `lfjax train | evaluate | sweep | export | figures` (`lfjax --help`, `lfjax train --help`).
+"""The `lfjax` command: `lfjax train | evaluate | sweep | launch | export | figures` (`lfjax --help`, `lfjax train --help`).
 
     lfjax train                                        # the default: PQN solves the task (about 2 min on 2 cores)
     lfjax train --config pqn --set pqn.total_env_steps=200000 --print-config
@@ -83,6 +83,9 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
     from lfjax.provenance import command_line
 
     try:
+        from lfjax.distributed import initialize
+
+        initialize()  # one process of several (lfjax launch, srun), before anything touches a device
         config = resolve_train_config(args)
         if args.print_config:
             import yaml
@@ -105,6 +108,10 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
     except TrainingDiverged as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
+    from lfjax.distributed import is_primary
+
+    if not is_primary():  # of several processes, process 0 reports (and scores the policies) for the run
+        return 0
     if result.status == "interrupted":
         print(f"interrupted after chunk {result.chunks}; checkpoint saved. Continue with --resume --out {out}")
         return 0
@@ -319,7 +326,7 @@ def sweep(argv: list[str] | None = None, prog: str = "lfjax sweep") -> int:
 
     start = time.perf_counter()
     try:
-        from lfjax.experiment import parse_seeds
+        from lfjax.seeds import parse_seeds
 
         out = Path(args.out) if args.out else runs_dir() / "sweep"
         if args.eval_episodes < 0:
@@ -345,11 +352,30 @@ def sweep(argv: list[str] | None = None, prog: str = "lfjax sweep") -> int:
     return 1 if any(r["status"] == "failed" for r in rows) else 0
 
 
+def launch(argv: list[str] | None = None, prog: str = "lfjax launch") -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    inner = argv[argv.index("--") + 1:] if "--" in argv else []
+    ap = argparse.ArgumentParser(prog=prog, description="Run `lfjax train …` as P processes on this machine, "
+                                 "one run: the seed axis sharded over every process's devices (docs/scaling.md).",
+                                 usage=f"{prog} --processes P -- train [train's flags]")
+    ap.add_argument("--processes", type=int, required=True, help="how many processes (each its own CPU device)")
+    args = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
+    from lfjax.distributed import launch as run_processes
+
+    try:
+        return run_processes(args.processes, inner)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
 SUBCOMMANDS = {
     "train": ("train a config for one or more seeds (scripts/run.py)", lambda a: train(a)),
     "evaluate": ("evaluate policies or a controller (scripts/evaluate.py)", lambda a: evaluate(a)),
     "export": ("export a policy for lfjax_runtime and ONNX (scripts/export_policy.py)",
                lambda a: _run_script("export_policy.py", a)),
+    "launch": ("run `train` as P local processes joined by jax.distributed (lfjax.distributed)",
+               lambda a: launch(a)),
     "sweep": ("train configs × seed groups as tasks on Ray, resumable (lfjax.sweep)", lambda a: sweep(a)),
     "figures": ("regenerate Table 2 and the figures from committed policies (scripts/make_figures.py)",
                 lambda a: _run_script("make_figures.py", a)),

@@ -33,11 +33,13 @@ import numpy as np
 import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from lfjax import distributed
 from lfjax.config import TrainConfig, config_diff, from_dict
 from lfjax.learners import Learner, config_record, make_learner
 from lfjax.monitor import LOG_FILE, TensorBoardWriter, pack_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import git_commit, host_cpu, stamp
+from lfjax.seeds import parse_seeds
 
 RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
@@ -50,27 +52,6 @@ REPORTING_FIELDS = ("run.label", "run.group")  # TrainConfig fields a resume may
 
 class TrainingDiverged(RuntimeError):
     """A non-finite loss or Q-value appeared; the last good checkpoint is kept."""
-
-
-def parse_seeds(text: str) -> list[int]:
-    """`0..4` (inclusive), `0,2,5` or `3` → sorted unique non-negative ints; anything else is an error."""
-    text = str(text).strip()
-    err = ValueError(f"--seed must look like '0..4' (inclusive range), '0,2,5' or '3' with ints ≥ 0, got {text!r}")
-    try:
-        if ".." in text:
-            lo_s, hi_s = text.split("..")
-            lo, hi = int(lo_s), int(hi_s)
-            if lo < 0 or hi < lo:
-                raise err
-            return list(range(lo, hi + 1))
-        seeds = [int(s) for s in text.split(",")]
-    except (TypeError, ValueError):
-        raise err from None
-    if any(s < 0 for s in seeds):
-        raise err
-    if len(set(seeds)) != len(seeds):
-        raise ValueError(f"--seed lists a seed twice: {text!r}")
-    return seeds
 
 
 def seed_mesh(num_seeds: int) -> NamedSharding:
@@ -130,6 +111,8 @@ class _StopFlag:
 def _checkpoint_manager(out_dir: Path):
     import orbax.checkpoint as ocp
 
+    if distributed.is_primary():
+        out_dir.mkdir(parents=True, exist_ok=True)
     options = ocp.CheckpointManagerOptions(max_to_keep=2, enable_async_checkpointing=False, create=True)
     return ocp.CheckpointManager((out_dir / CHECKPOINT_DIR).absolute(), options=options)
 
@@ -228,50 +211,49 @@ def run_experiment(
     (tests); `tensorboard` mirrors the logs' scalars for TensorBoard (`lfjax.monitor`)."""
     out_dir = Path(out_dir)
     prepare_out_dir(out_dir, config, seeds, resume)
-    board = TensorBoardWriter(out_dir, seeds) if tensorboard else None  # fails before anything is compiled
+    distributed.barrier("lfjax: the run's folder checked")  # by every process before one writes to it
+    primary = distributed.is_primary()  # of several processes, process 0 alone writes the run's files
+    board = TensorBoardWriter(out_dir, seeds) if tensorboard and primary else None  # fails before any compile
     learner, sharding, init, chunk_fn = _programs(make_learner, config, len(seeds))
-    keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
+    keys = _seed_keys(seeds, sharding)
 
-    out_dir.mkdir(parents=True, exist_ok=True)
     mngr = _checkpoint_manager(out_dir)
     carry, chunk = _start(out_dir, config, seeds, learner, init, keys, sharding, mngr, resume, command)
-    for s in seeds:
-        (out_dir / f"seed{s}").mkdir(exist_ok=True)
 
-    bar = _progress_bar(learner, config, seeds) if progress else None
+    bar = _progress_bar(learner, config, seeds) if progress and primary else None
     t0, last_saved, status = time.time(), chunk, "finished"
-    steps_before = int(np.min(np.asarray(carry.env_steps)))
+    steps_before = int(np.min(np.asarray(distributed.gather(carry.env_steps))))
     with _StopFlag() as stop:
-        while not bool(np.all(np.asarray(carry.finished))):
+        while not bool(np.all(np.asarray(distributed.gather(carry.finished)))):
             if max_chunks is not None and chunk >= max_chunks:
                 status = "interrupted"
                 break
             t_chunk = time.time()
             new_carry, metrics = chunk_fn(carry)
-            metrics = jax.device_get(metrics)
+            metrics = jax.device_get(distributed.gather(metrics))
             _check_finite(metrics, seeds, chunk + 1, last_saved, out_dir)
             carry, chunk = new_carry, chunk + 1
-            _write_logs(out_dir, seeds, metrics, chunk, time.time() - t0, board)
+            if primary:
+                _write_logs(out_dir, seeds, metrics, chunk, time.time() - t0, board)
             if config.run.snapshot_every and chunk % config.run.snapshot_every == 0:
                 _snapshot(out_dir, seeds, learner, carry, config, metrics)
-            done_all = bool(np.all(metrics["finished"]))
-            if chunk % config.run.checkpoint_every == 0 or done_all or stop.requested:
+            done_all, stop_now = bool(np.all(metrics["finished"])), distributed.any_process(stop.requested)
+            if chunk % config.run.checkpoint_every == 0 or done_all or stop_now:
                 mngr.save(chunk, args=_save_args(carry))
                 mngr.wait_until_finished()
                 last_saved = chunk
             if bar is not None:
                 _update_bar(bar, learner, config, metrics, time.time() - t_chunk)
-            if stop.requested:
+            if stop_now:  # every process stops at the same chunk
                 status = "interrupted"
                 break
-    if bar is not None:
-        bar.close()
-    if board is not None:
-        board.close()
+    for opened in (bar, board):
+        if opened is not None:
+            opened.close()
     if status == "finished":
-        _export(out_dir, seeds, learner, carry, config, time.time() - t0,
-                int(np.min(np.asarray(carry.env_steps))) - steps_before)
+        _export(out_dir, seeds, learner, distributed.gather(carry), config, time.time() - t0, steps_before)
     mngr.close()
+    distributed.barrier("lfjax: the run's files written")  # before any process reads them (or exits)
     return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
 
 
@@ -291,6 +273,8 @@ def _start(out_dir: Path, config: TrainConfig, seeds: list[int], learner: Learne
         except Exception as err:  # noqa: BLE001
             raise ValueError(f"checkpoint {str(out_dir / CHECKPOINT_DIR / str(chunk))!r} is corrupt or unreadable: "
                              f"{type(err).__name__}: {str(err)[:300]}") from None
+        if not distributed.is_primary():
+            return carry, chunk
         _truncate_logs(out_dir, seeds, chunk)
         # A resume is bit-identical only under the same compiled code on the same kind of CPU: record both.
         meta = json.loads((out_dir / RUN_FILE).read_text())
@@ -298,13 +282,25 @@ def _start(out_dir: Path, config: TrainConfig, seeds: list[int], learner: Learne
                                                "cpu": host_cpu(), "command": command, "time": time.ctime()})
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
+        carry = init(keys)
+        if not distributed.is_primary():
+            return carry, chunk
         meta = {"config": config_record(config), "seeds": seeds, "git_commit": git_commit(), "command": command,
                 "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "cpu": host_cpu(),
-                "started": time.ctime()}
+                "started": time.ctime()} | ({"processes": jax.process_count()} if distributed.several() else {})
         (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(config_record(config), sort_keys=False))
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
-        carry = init(keys)
+    for s in seeds:
+        (out_dir / f"seed{s}").mkdir(exist_ok=True)
     return carry, chunk
+
+
+def _seed_keys(seeds: list[int], sharding: NamedSharding) -> jax.Array:
+    """[S, 2] PRNG keys of the seeds, placed by `sharding` (over several processes: each its own shards)."""
+    keys = np.stack([np.asarray(jax.random.PRNGKey(s)) for s in seeds])
+    if distributed.several():
+        return jax.make_array_from_callback(keys.shape, sharding, lambda index: keys[index])
+    return jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
 
 
 def _progress_bar(learner: Learner, config: TrainConfig, seeds: list[int]) -> Any:
@@ -356,11 +352,12 @@ def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, con
               metrics: dict) -> None:
     """Each still-training seed's current policy → seed<k>/snapshots/ep<episodes>.msgpack (for validation-based
     selection, `scripts/select_policy.py`). A finished seed's params no longer change, so it writes nothing."""
-    for i, s in enumerate(seeds):
+    all_params = distributed.gather(carry.train.params)  # every process takes part; process 0 writes
+    for i, s in enumerate(seeds if distributed.is_primary() else ()):
         if int(metrics["live_steps"][i]) == 0:
             continue
         eps = int(metrics["episodes"][i])
-        params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
+        params = jax.tree_util.tree_map(lambda x, i=i: x[i], all_params)
         save_policy(out_dir / f"seed{s}" / SNAPSHOT_DIR / f"ep{eps:06d}.msgpack", params, learner.network,
                     config.frame_stack, config.env, extra={"variant": config.run.name, "seed": s, "episodes": eps})
 
@@ -373,9 +370,10 @@ def meta_command(out_dir: Path) -> str:
 
 
 def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, config: TrainConfig,
-            wall_s: float, env_steps: int) -> None:
-    """Write each seed's final policy file and a summary."""
-    for i, s in enumerate(seeds):
+            wall_s: float, steps_before: int) -> None:
+    """Write each seed's final policy file and a summary (process 0 of several: `carry` is gathered)."""
+    env_steps = int(np.min(np.asarray(carry.env_steps))) - steps_before
+    for i, s in enumerate(seeds if distributed.is_primary() else ()):
         params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
         save_policy(out_dir / f"seed{s}" / POLICY_FILE, params, learner.network, config.frame_stack, config.env,
                     extra={"variant": config.run.name, "seed": s})

@@ -161,7 +161,8 @@ def sweep(tasks: list[SweepTask], stop: Path, ray, cpus_per_task: int = 1, eval_
     while pending or running:
         while pending and len(running) < slots and not stop.exists():
             task = pending.pop(0)
-            running[remote.remote(task, eval_episodes)] = task
+            # a task that lands is scored on landing, with every seed landed beside it: not twice
+            running[remote.remote(task, 0 if land_in is not None else eval_episodes)] = task
         if not running:
             rows += [_row(t) | {"status": "not started (STOP)"} for t in pending]
             break

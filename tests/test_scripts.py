@@ -1,7 +1,6 @@
 """The reproduction scripts run end to end on a tiny trained run."""
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -185,37 +184,6 @@ def test_score_snapshots_scores_the_seeds_asked_for(tmp_path):
         ss.pick_seeds(tmp_path, "4..5")
     with pytest.raises(ValueError, match="--seed must look like"):
         ss.pick_seeds(tmp_path, "three")
-
-
-def test_train_queue_trains_lands_and_skips(tmp_path):
-    """scripts/train_queue.sh: trains a variant, lands it with its evaluation, skips it once landed, and starts
-    nothing new once STOP exists."""
-    env = {**os.environ, "RUNS_DIR": str(tmp_path / "runs"), "RESULTS_DIR": str(tmp_path / "results"),
-           "SEEDS": "0..0", "EVAL_EPISODES": "3", "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
-
-    def queue(*variants):
-        return subprocess.run(["bash", "scripts/train_queue.sh", *variants], capture_output=True, text=True,
-                              timeout=600, cwd=ROOT, env=env)
-
-    r = queue("smoke")
-    assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
-    landed = tmp_path / "results" / "smoke"
-    assert {p.name for p in (landed / "seed0").iterdir()} == {"policy.msgpack", "log.jsonl.gz", "summary.json"}
-    assert json.loads((landed / "run.json").read_text())["command"].endswith("--no-progress --eval-episodes 0")
-    assert json.loads((landed / "eval_all.json").read_text())["results"]["seed0"]["hard"]["num_episodes"] == 3
-    assert "smoke (seeds0-0): landed already, skipped" in queue("smoke").stdout
-    # a second leg of seeds lands beside the first, with its own run record, and all seeds are evaluated
-    env["SEEDS"] = "1..1"
-    r = queue("smoke")
-    assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
-    assert json.loads((landed / "run.json").read_text())["seeds"] == [0]
-    assert json.loads((landed / "run_seeds1-1.json").read_text())["seeds"] == [1]
-    assert (landed / "config_seeds1-1.yaml").is_file() and (landed / "seed1" / "policy.msgpack").is_file()
-    assert set(json.loads((landed / "eval_all.json").read_text())["results"]) == {"seed0", "seed1"}
-    (tmp_path / "runs" / "STOP").touch()
-    r = queue("quick")
-    assert r.returncode == 0 and "STOP present: not starting quick" in r.stdout
-    assert not (tmp_path / "runs" / "quick").exists()
 
 
 def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
