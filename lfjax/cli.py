@@ -50,6 +50,10 @@ def train_parser(prog: str = "lfjax train") -> argparse.ArgumentParser:
     ap.add_argument("--snapshot-every", type=int, default=None, metavar="K",
                     help="save a policy snapshot every K chunks (seed<k>/snapshots/), for validation curves; "
                          "training is the same program, the same bits")
+    ap.add_argument("--sweep", action="append", default=[], metavar="KEY.PATH=V1,V2,…",
+                    help="train every value (× every other --sweep, × every seed) in the same program, each a member "
+                         "with its own folder <out>/<key>=<value>/seed<k>/ (repeatable; PQN: pqn.lr, pqn.lam, "
+                         "pqn.eps_*, pqn.lr_final)")
     ap.add_argument("--out", default=None, help="output folder (default: $LFJAX_RUNS/<config name>, $LFJAX_RUNS=./runs)")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out from its latest checkpoint")
     ap.add_argument("--print-config", action="store_true", help="print the resolved config as YAML and exit")
@@ -78,6 +82,23 @@ def resolve_train_config(args: argparse.Namespace):
     return config
 
 
+def parse_sweep(items: list[str]) -> dict[str, list[float]] | None:
+    """`["pqn.lr=1e-4,3e-4"]` → {"pqn.lr": [1e-4, 3e-4]} (None: no sweep); the fields are checked by the host loop."""
+    sweep: dict[str, list[float]] = {}
+    for item in items:
+        field, sep, text = item.partition("=")
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            values = []
+        if not sep or not field.strip() or not values:
+            raise ValueError(f"--sweep takes key.path=v1,v2,… with numbers (e.g. pqn.lr=1e-4,3e-4), got {item!r}")
+        if field.strip() in sweep:
+            raise ValueError(f"--sweep {field.strip()} is given twice")
+        sweep[field.strip()] = values
+    return sweep or None
+
+
 def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
     args = train_parser(prog).parse_args(argv)
     from lfjax.provenance import command_line
@@ -96,12 +117,13 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
             return 0
         from lfjax.experiment import TrainingDiverged, parse_seeds, run_experiment
 
-        seeds = parse_seeds(args.seed)
+        seeds, sweep = parse_seeds(args.seed), parse_sweep(args.sweep)
         if args.eval_episodes < 0:
             raise ValueError(f"--eval-episodes must be an int in [0, inf), got {args.eval_episodes}")
         out = Path(args.out) if args.out else runs_dir() / config.run.name
         result = run_experiment(config, seeds, out, resume=args.resume, progress=not args.no_progress,
-                                command=command_line(_prog_command(prog), argv), tensorboard=args.tensorboard)
+                                command=command_line(_prog_command(prog), argv), tensorboard=args.tensorboard,
+                                sweep=sweep)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -116,8 +138,14 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
         print(f"interrupted after chunk {result.chunks}; checkpoint saved. Continue with --resume --out {out}")
         return 0
     print(f"finished: {result.chunks} chunks in {out}")
-    report(out, seeds, args.eval_episodes, progress=not args.no_progress)
+    from lfjax.run_files import members
+
+    report(out, [m.folder for m in members(seeds, sweep)], args.eval_episodes, progress=not args.no_progress)
     return 0
+
+
+def _member_label(folder: str) -> str:
+    return f"seed {folder.removeprefix('seed')}" if "/" not in folder else folder
 
 
 def _prog_command(prog: str) -> str:
@@ -125,9 +153,9 @@ def _prog_command(prog: str) -> str:
         "python scripts/evaluate.py" if prog.endswith("evaluate.py") else prog)
 
 
-def report(out: Path, seeds: list[int], episodes: int, progress: bool = True) -> None:
-    """Each seed's final training success and policy file; with `episodes`, its greedy success on Hard and
-    fresh geometries (the evaluation key, written to <out>/eval_final.json); the command that evaluates more."""
+def report(out: Path, folders: list[str], episodes: int, progress: bool = True) -> None:
+    """Each member's (seed's) final training success and policy file; with `episodes`, its greedy success on Hard
+    and fresh geometries (the evaluation key, written to <out>/eval_final.json); the command that evaluates more."""
     results = {}
     if episodes:
         import jax
@@ -137,26 +165,27 @@ def report(out: Path, seeds: list[int], episodes: int, progress: bool = True) ->
         from lfjax.provenance import stamp
 
         key = jax.random.PRNGKey(EVAL_KEY)
-        for s in seeds:
-            policy = lfjax.load_policy(out / f"seed{s}")
+        for f in folders:
+            policy = lfjax.load_policy(out / f)
             for g in EVAL_GEOMETRIES:
                 if progress:
-                    print(f"evaluating seed {s} on {g} ({episodes} greedy episodes) …", flush=True)
-                results.setdefault(f"seed{s}", {})[g] = lfjax.evaluate(policy, g, num_episodes=episodes, key=key)
+                    print(f"evaluating {_member_label(f)} on {g} ({episodes} greedy episodes) …", flush=True)
+                results.setdefault(f, {})[g] = lfjax.evaluate(policy, g, num_episodes=episodes, key=key)
         meta = json.loads((out / "run.json").read_text())
         (out / "eval_final.json").write_text(json.dumps(
             {**stamp(f"{meta.get('command') or 'lfjax train'} (its end-of-run evaluation)"), "episodes": episodes,
              "key": EVAL_KEY, "results": results}, indent=1) + "\n")
     geoms = EVAL_GEOMETRIES if results else ()
-    print(f"{'seed':<6} {'training success':>16}" + "".join(f" {g + ' (greedy)':>24}" for g in geoms))
-    for s in seeds:
-        summary = json.loads((out / f"seed{s}" / "summary.json").read_text())
-        row = f"{s:<6} {100 * summary['success_window']:>15.1f}%"
+    width = max([6, *(len(f) + 1 for f in folders if "/" in f)])
+    print(f"{'seed':<{width}} {'training success':>16}" + "".join(f" {g + ' (greedy)':>24}" for g in geoms))
+    for f in folders:
+        summary = json.loads((out / f / "summary.json").read_text())
+        row = f"{f.removeprefix('seed') if '/' not in f else f:<{width}} {100 * summary['success_window']:>15.1f}%"
         for g in geoms:
-            m = results[f"seed{s}"][g]
+            m = results[f][g]
             lo, hi = m["success_ci95"]
             row += f" {100 * m['success_rate']:>9.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]"
-        print(row + f"   {out / f'seed{s}' / 'policy.msgpack'}")
+        print(row + f"   {out / f / 'policy.msgpack'}")
     if results:
         print(f"(training success: the last ε-greedy training episodes; greedy: {episodes} episodes per seed and "
               f"geometry, 95% Wilson intervals, written to {out / 'eval_final.json'})")
@@ -294,79 +323,10 @@ def _run_script(name: str, argv: list[str]) -> int:
     return 0
 
 
-# ----------------------------------------------------------------------------------------------------------
-# sweep
+def _module_main(module: str, argv: list[str]) -> int:
+    import importlib
 
-
-def sweep_parser(prog: str = "lfjax sweep") -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=prog, description="Train configs × seed groups as tasks on Ray (lfjax.sweep); "
-                                 "a re-run skips finished tasks and resumes interrupted ones.")
-    ap.add_argument("--config", action="append", required=True, help="a config to train (repeatable)")
-    ap.add_argument("--seed", default="0", help="the seeds of every config: '0..4' (inclusive), '0,2,5' or '3'")
-    ap.add_argument("--seeds-per-task", type=int, default=1, metavar="K", help="seeds vmapped in one task")
-    ap.add_argument("--out", default=None, help="the sweep's folder: <out>/<run name>/seeds<lo>-<hi>/ per task "
-                                                "(default: $LFJAX_RUNS/sweep)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="an override for every config")
-    ap.add_argument("--snapshot-every", type=int, default=None, metavar="K", help="as in lfjax train")
-    ap.add_argument("--eval-episodes", type=int, default=500, help="as in lfjax train; also the landing's episodes")
-    ap.add_argument("--land", default=None, metavar="DIR", help="copy each finished task into DIR/<run name>/ and score "
-                                                                "its seeds there (e.g. results/runs)")
-    ap.add_argument("--address", default=None, help="a running Ray cluster (default: start a local instance)")
-    ap.add_argument("--workers", type=int, default=1, help="the local instance's CPUs, one task each (default 1: "
-                                                           "one training at a time, as a small machine wants)")
-    ap.add_argument("--cpus-per-task", type=int, default=1, help="CPUs a task asks of the cluster")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return ap
-
-
-def sweep(argv: list[str] | None = None, prog: str = "lfjax sweep") -> int:
-    args = sweep_parser(prog).parse_args(argv)
-    from lfjax import sweep as sw
-    from lfjax.provenance import command_line
-
-    start = time.perf_counter()
-    try:
-        from lfjax.seeds import parse_seeds
-
-        out = Path(args.out) if args.out else runs_dir() / "sweep"
-        if args.eval_episodes < 0:
-            raise ValueError(f"--eval-episodes must be an int in [0, inf), got {args.eval_episodes}")
-        if args.cpus_per_task < 1:
-            raise ValueError(f"--cpus-per-task must be an int in [1, inf), got {args.cpus_per_task}")
-        passed = [a for kv in args.set for a in ("--set", kv)]
-        passed += ["--snapshot-every", str(args.snapshot_every)] if args.snapshot_every is not None else []
-        tasks = sw.plan(args.config, parse_seeds(args.seed), args.seeds_per_task, out, tuple(passed))
-        ray = sw.start_ray(args.address, args.workers)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    try:
-        rows = sw.sweep(tasks, out / "STOP", ray, args.cpus_per_task, args.eval_episodes,
-                        Path(args.land) if args.land else None, progress=not args.no_progress)
-    finally:
-        ray.shutdown()
-    record = sw.write_record(out, rows, command_line(prog, argv), time.perf_counter() - start)
-    for r in rows:
-        print(f"{r['name']}/{Path(r['out']).name}: {r['status']}" + (f" ({r['seconds']} s)" if r.get("seconds") else ""))
-    print(f"record: {record}")
-    return 1 if any(r["status"] == "failed" for r in rows) else 0
-
-
-def launch(argv: list[str] | None = None, prog: str = "lfjax launch") -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    inner = argv[argv.index("--") + 1:] if "--" in argv else []
-    ap = argparse.ArgumentParser(prog=prog, description="Run `lfjax train …` as P processes on this machine, "
-                                 "one run: the seed axis sharded over every process's devices (docs/scaling.md).",
-                                 usage=f"{prog} --processes P -- train [train's flags]")
-    ap.add_argument("--processes", type=int, required=True, help="how many processes (each its own CPU device)")
-    args = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
-    from lfjax.distributed import launch as run_processes
-
-    try:
-        return run_processes(args.processes, inner)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    return importlib.import_module(module).main(argv)
 
 
 SUBCOMMANDS = {
@@ -375,8 +335,9 @@ SUBCOMMANDS = {
     "export": ("export a policy for lfjax_runtime and ONNX (scripts/export_policy.py)",
                lambda a: _run_script("export_policy.py", a)),
     "launch": ("run `train` as P local processes joined by jax.distributed (lfjax.distributed)",
-               lambda a: launch(a)),
-    "sweep": ("train configs × seed groups as tasks on Ray, resumable (lfjax.sweep)", lambda a: sweep(a)),
+               lambda a: _module_main("lfjax.distributed", a)),
+    "sweep": ("train configs × seed groups as tasks on Ray, resumable (lfjax.sweep)",
+              lambda a: _module_main("lfjax.sweep", a)),
     "figures": ("regenerate Table 2 and the figures from committed policies (scripts/make_figures.py)",
                 lambda a: _run_script("make_figures.py", a)),
 }

@@ -12,6 +12,7 @@ or `LFJAX_DISTRIBUTED=auto`, where JAX reads them from the cluster (Slurm's `sru
 
 from __future__ import annotations
 
+import argparse
 import os
 import signal
 import socket
@@ -133,3 +134,19 @@ def _wait_all(procs: list[subprocess.Popen], poll_s: float) -> int:
             return failed[0]
         time.sleep(poll_s)
     return next((p.returncode for p in procs if p.returncode), 0)
+
+
+def main(argv: list[str] | None = None, prog: str = "lfjax launch") -> int:
+    """`lfjax launch --processes P -- train …` → the processes' exit code (2 on bad input)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    inner = argv[argv.index("--") + 1:] if "--" in argv else []
+    ap = argparse.ArgumentParser(prog=prog, description="Run `lfjax train …` as P processes on this machine, "
+                                 "one run: the seed axis sharded over every process's devices (docs/scaling.md).",
+                                 usage=f"{prog} --processes P -- train [train's flags]")
+    ap.add_argument("--processes", type=int, required=True, help="how many processes (each its own CPU device)")
+    args = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
+    try:
+        return launch(args.processes, inner)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2

@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
-import math
 import signal
 import time
 from collections.abc import Callable
@@ -36,15 +35,23 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from lfjax import distributed
 from lfjax.config import TrainConfig, config_diff, from_dict
 from lfjax.learners import Learner, config_record, make_learner
-from lfjax.monitor import LOG_FILE, TensorBoardWriter, pack_log, unpack_log
-from lfjax.policy import POLICY_FILE, save_policy
-from lfjax.provenance import git_commit, host_cpu, stamp
+from lfjax.monitor import TensorBoardWriter
+from lfjax.provenance import git_commit, host_cpu
+from lfjax.run_files import (
+    CONFIG_FILE,
+    RUN_FILE,
+    SNAPSHOT_DIR,
+    Member,
+    export,
+    members,
+    params_hash,
+    snapshot,
+    truncate_logs,
+    write_logs,
+)
 from lfjax.seeds import parse_seeds
 
-RUN_FILE = "run.json"
-CONFIG_FILE = "config.yaml"
 CHECKPOINT_DIR = "checkpoints"
-SNAPSHOT_DIR = "snapshots"  # per seed: policy snapshots for validation-based selection
 
 
 REPORTING_FIELDS = ("run.label", "run.group")  # TrainConfig fields a resume may see changed
@@ -60,23 +67,6 @@ def seed_mesh(num_seeds: int) -> NamedSharding:
     n = max(d for d in range(1, len(devices) + 1) if num_seeds % d == 0)
     mesh = Mesh(np.array(devices[:n]), ("seed",))
     return NamedSharding(mesh, PartitionSpec("seed"))
-
-
-def _tree_hash(tree: Any) -> str:
-    import hashlib
-
-    h = hashlib.sha256()
-    for leaf in jax.tree_util.tree_leaves(jax.device_get(tree)):
-        h.update(np.ascontiguousarray(leaf).tobytes())
-    return h.hexdigest()
-
-
-def params_hash(carry: Any, seed_index: int | None = None) -> str:
-    """SHA-256 of the online parameters (of one seed, or of all)."""
-    params = carry.train.params
-    if seed_index is not None:
-        params = jax.tree_util.tree_map(lambda x: x[seed_index], params)
-    return _tree_hash(params)
 
 
 @dataclasses.dataclass
@@ -117,7 +107,7 @@ def _checkpoint_manager(out_dir: Path):
     return ocp.CheckpointManager((out_dir / CHECKPOINT_DIR).absolute(), options=options)
 
 
-def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume: bool) -> None:
+def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume: bool, sweep: dict | None = None) -> None:
     """Refuse to mix runs: a fresh run needs an empty/new directory; a resume needs the same config and seeds
     and a checkpoint. Raises ValueError before anything is compiled or written."""
     run_file = out_dir / RUN_FILE
@@ -131,6 +121,8 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
             raise ValueError("--resume: the config differs from the checkpoint's in: " + "; ".join(diff))
         if stored["seeds"] != seeds:
             raise ValueError(f"--resume: the run has seeds {stored['seeds']}, not {seeds}")
+        if stored.get("sweep") != sweep:
+            raise ValueError(f"--resume: the run swept {stored.get('sweep')}, not {sweep}")
         ckpt = out_dir / CHECKPOINT_DIR
         if not ckpt.is_dir() or not any(p.name.isdigit() for p in ckpt.iterdir()):
             raise ValueError(f"--resume: no checkpoint under {str(ckpt)!r}")
@@ -150,35 +142,15 @@ def _training_diff(a: dict, b: dict) -> list[str]:
     return [d for d in config_diff(a, b) if d.split(":")[0] not in REPORTING_FIELDS]
 
 
-def _log_line(metrics: dict, i: int, chunk: int, elapsed: float) -> str:
-    row = {"chunk": chunk, "wall_s": round(elapsed, 2)}
-    for k, v in metrics.items():
-        x = np.asarray(v)[i]
-        row[k] = [_json_number(y) for y in x.tolist()] if x.ndim else _json_number(x.item())  # [N] → a list
-    return json.dumps(row)
-
-
-def _json_number(x: bool | int | float) -> bool | int | float | str:
-    return x if isinstance(x, (bool, int)) else (round(x, 6) if math.isfinite(x) else str(x))
-
-
-def _truncate_logs(out_dir: Path, seeds: list[int], last_chunk: int) -> None:
-    for s in seeds:
-        unpack_log(out_dir / f"seed{s}")  # a finished run's log was packed; a resume appends to it again
-        log = out_dir / f"seed{s}" / LOG_FILE
-        if log.is_file():
-            keep = [ln for ln in log.read_text().splitlines() if ln and json.loads(ln)["chunk"] <= last_chunk]
-            log.write_text("".join(ln + "\n" for ln in keep))
-
-
 @functools.lru_cache(maxsize=8)
-def _programs(factory: Callable, config: TrainConfig, num_seeds: int) -> tuple[Any, NamedSharding, Any, Any]:
-    """(learner, seed sharding, jitted init, jitted chunk) for `num_seeds` seeds, built once per process and
-    (learner factory, config, seed count): a second run of the same config in one process (a resume, a test)
-    neither traces nor compiles again."""
+def _programs(factory: Callable, config: TrainConfig, num_seeds: int,
+              swept: tuple[str, ...] = ()) -> tuple[Any, NamedSharding, Any, Any]:
+    """(learner, seed sharding, jitted init, jitted chunk) for `num_seeds` members, built once per process and
+    (learner factory, config, member count, swept fields): a second run of the same config in one process (a
+    resume, a test) neither traces nor compiles again."""
     learner = factory(config)
     sharding = seed_mesh(num_seeds)
-    init = jax.jit(over_seeds(learner.init, num_seeds), out_shardings=sharding)
+    init = jax.jit(over_seeds(_member_init(learner, swept), num_seeds), out_shardings=sharding)
     chunk_fn = jax.jit(over_seeds(learner.chunk, num_seeds), in_shardings=(sharding,), out_shardings=sharding,
                        donate_argnums=0)
     return learner, sharding, init, chunk_fn
@@ -206,19 +178,23 @@ def run_experiment(
     max_chunks: int | None = None,
     command: str | None = None,
     tensorboard: bool = False,
+    sweep: dict[str, list[float]] | None = None,
 ) -> RunResult:
-    """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`. `max_chunks` stops early
-    (tests); `tensorboard` mirrors the logs' scalars for TensorBoard (`lfjax.monitor`)."""
+    """Train `seeds` (one program; vmapped when several) under `config` into `out_dir`; `sweep` (a field of the
+    learner's `sweepable` → values) makes every value combination × seed a member (`lfjax.run_files.members`).
+    `max_chunks` stops early (tests); `tensorboard` mirrors the logs for TensorBoard (`lfjax.monitor`)."""
     out_dir = Path(out_dir)
-    prepare_out_dir(out_dir, config, seeds, resume)
+    sweep = _check_sweep(config, sweep)
+    prepare_out_dir(out_dir, config, seeds, resume, sweep)
     distributed.barrier("lfjax: the run's folder checked")  # by every process before one writes to it
     primary = distributed.is_primary()  # of several processes, process 0 alone writes the run's files
-    board = TensorBoardWriter(out_dir, seeds) if tensorboard and primary else None  # fails before any compile
-    learner, sharding, init, chunk_fn = _programs(make_learner, config, len(seeds))
-    keys = _seed_keys(seeds, sharding)
+    rows = members(seeds, sweep)
+    board = TensorBoardWriter(out_dir, [m.folder for m in rows]) if tensorboard and primary else None
+    learner, sharding, init, chunk_fn = _programs(make_learner, config, len(rows), tuple(sweep or ()))
+    init_args = _init_args(rows, sharding)
 
     mngr = _checkpoint_manager(out_dir)
-    carry, chunk = _start(out_dir, config, seeds, learner, init, keys, sharding, mngr, resume, command)
+    carry, chunk = _start(out_dir, config, rows, learner, init, init_args, sharding, mngr, resume, command, sweep)
 
     bar = _progress_bar(learner, config, seeds) if progress and primary else None
     t0, last_saved, status = time.time(), chunk, "finished"
@@ -231,12 +207,12 @@ def run_experiment(
             t_chunk = time.time()
             new_carry, metrics = chunk_fn(carry)
             metrics = jax.device_get(distributed.gather(metrics))
-            _check_finite(metrics, seeds, chunk + 1, last_saved, out_dir)
+            _check_finite(metrics, rows, chunk + 1, last_saved, out_dir)
             carry, chunk = new_carry, chunk + 1
             if primary:
-                _write_logs(out_dir, seeds, metrics, chunk, time.time() - t0, board)
+                write_logs(out_dir, rows, metrics, chunk, time.time() - t0, board)
             if config.run.snapshot_every and chunk % config.run.snapshot_every == 0:
-                _snapshot(out_dir, seeds, learner, carry, config, metrics)
+                snapshot(out_dir, rows, learner.network, carry, config, metrics)
             done_all, stop_now = bool(np.all(metrics["finished"])), distributed.any_process(stop.requested)
             if chunk % config.run.checkpoint_every == 0 or done_all or stop_now:
                 mngr.save(chunk, args=_save_args(carry))
@@ -247,23 +223,22 @@ def run_experiment(
             if stop_now:  # every process stops at the same chunk
                 status = "interrupted"
                 break
-    for opened in (bar, board):
-        if opened is not None:
-            opened.close()
+    [opened.close() for opened in (bar, board) if opened is not None]
     if status == "finished":
-        _export(out_dir, seeds, learner, distributed.gather(carry), config, time.time() - t0, steps_before)
+        export(out_dir, rows, learner.network, distributed.gather(carry), config, time.time() - t0, steps_before)
     mngr.close()
     distributed.barrier("lfjax: the run's files written")  # before any process reads them (or exits)
     return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
 
 
-def _start(out_dir: Path, config: TrainConfig, seeds: list[int], learner: Learner, init: Any, keys: jax.Array,
-           sharding: NamedSharding, mngr: Any, resume: bool, command: str | None) -> tuple[Any, int]:
+def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Learner, init: Any, init_args: Any,
+           sharding: NamedSharding, mngr: Any, resume: bool, command: str | None,
+           sweep: dict | None) -> tuple[Any, int]:
     """(carry, chunk): restored from the latest checkpoint on a resume (its logs cut back to it, the resume
-    recorded), else fresh from the seeds' keys with the config and run metadata written."""
+    recorded), else fresh from the members' keys (and swept values) with the config and run metadata written."""
     chunk = 0
     if resume:
-        abstract = jax.eval_shape(jax.vmap(learner.init), keys)
+        abstract = jax.eval_shape(jax.vmap(_member_init(learner, sweep)), init_args)
         abstract = jax.tree_util.tree_map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding), abstract)
         chunk = mngr.latest_step()
         try:
@@ -275,32 +250,67 @@ def _start(out_dir: Path, config: TrainConfig, seeds: list[int], learner: Learne
                              f"{type(err).__name__}: {str(err)[:300]}") from None
         if not distributed.is_primary():
             return carry, chunk
-        _truncate_logs(out_dir, seeds, chunk)
+        truncate_logs(out_dir, rows, chunk)
         # A resume is bit-identical only under the same compiled code on the same kind of CPU: record both.
         meta = json.loads((out_dir / RUN_FILE).read_text())
         meta.setdefault("resumes", []).append({"chunk": chunk, "git_commit": git_commit(), "jax": jax.__version__,
                                                "cpu": host_cpu(), "command": command, "time": time.ctime()})
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
-        carry = init(keys)
+        carry = init(init_args)
         if not distributed.is_primary():
             return carry, chunk
-        meta = {"config": config_record(config), "seeds": seeds, "git_commit": git_commit(), "command": command,
+        seeds = sorted({m.seed for m in rows}, key=[m.seed for m in rows].index)
+        meta = {"config": config_record(config), "seeds": seeds, **({"sweep": sweep} if sweep else {}),
+                "git_commit": git_commit(), "command": command,
                 "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "cpu": host_cpu(),
                 "started": time.ctime()} | ({"processes": jax.process_count()} if distributed.several() else {})
         (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(config_record(config), sort_keys=False))
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
-    for s in seeds:
-        (out_dir / f"seed{s}").mkdir(exist_ok=True)
+    for m in rows:
+        (out_dir / m.folder).mkdir(parents=True, exist_ok=True)
     return carry, chunk
 
 
-def _seed_keys(seeds: list[int], sharding: NamedSharding) -> jax.Array:
-    """[S, 2] PRNG keys of the seeds, placed by `sharding` (over several processes: each its own shards)."""
-    keys = np.stack([np.asarray(jax.random.PRNGKey(s)) for s in seeds])
-    if distributed.several():
-        return jax.make_array_from_callback(keys.shape, sharding, lambda index: keys[index])
-    return jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
+def _place(host: np.ndarray, sharding: NamedSharding) -> jax.Array:
+    """A host array [M, ...] on the devices by `sharding` (over several processes: each its own shards)."""
+    return jax.make_array_from_callback(host.shape, sharding, lambda index: host[index])
+
+
+def _init_args(rows: list[Member], sharding: NamedSharding) -> Any:
+    """What the jitted init takes: the members' PRNG keys [M, 2]; with a sweep, (keys, {field: [M] values})."""
+    seeds = [m.seed for m in rows]
+    if distributed.several() or rows[0].hparams is not None:
+        keys = _place(np.stack([np.asarray(jax.random.PRNGKey(s)) for s in seeds]), sharding)
+    else:
+        keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
+    if rows[0].hparams is None:
+        return keys
+    return keys, {k: _place(np.array([m.hparams[k] for m in rows], np.float32), sharding) for k in rows[0].hparams}
+
+
+def _member_init(learner: Learner, sweep: dict | None) -> Callable:
+    """One member's init: the learner's of its key, or of (key, swept values) in a sweep."""
+    return learner.init if not sweep else (lambda args: learner.init(args[0], hparams=args[1]))
+
+
+def _check_sweep(config: TrainConfig, sweep: dict | None) -> dict | None:
+    """The sweep as {field: [float]}, each field one the learner traces (`sweepable`), each value valid."""
+    if not sweep:
+        return None
+    from lfjax.learners import REGISTRY
+
+    allowed = getattr(REGISTRY[config.algorithm], "sweepable", ())
+    for field, values in sweep.items():
+        if field not in allowed:
+            raise ValueError(f"--sweep {field}: the {config.algorithm!r} learner sweeps "
+                             + (", ".join(allowed) if allowed else "no field"))
+        if not values or len(set(values)) < len(values):
+            raise ValueError(f"--sweep {field}: give distinct values, got {values!r}")
+        section, name = field.split(".")
+        for v in values:  # each value where the config would hold it, checked by the config's own ranges
+            dataclasses.replace(config, **{section: dataclasses.replace(getattr(config, section), **{name: v})})
+    return {k: [float(v) for v in vs] for k, vs in sweep.items()}
 
 
 def _progress_bar(learner: Learner, config: TrainConfig, seeds: list[int]) -> Any:
@@ -315,11 +325,11 @@ def _progress_bar(learner: Learner, config: TrainConfig, seeds: list[int]) -> An
     return bar
 
 
-def _check_finite(metrics: dict, seeds: list[int], chunk: int, last_saved: int, out_dir: Path) -> None:
+def _check_finite(metrics: dict, rows: list[Member], chunk: int, last_saved: int, out_dir: Path) -> None:
     """Stop the run on a non-finite loss or Q value in `chunk`, naming the seeds and the checkpoint kept."""
     bad = ~np.isfinite(metrics["loss"]) | ~np.isfinite(metrics["q_abs_max"])
     if bad.any():
-        which = [seeds[i] for i in np.flatnonzero(bad)]
+        which = [rows[i].seed if rows[i].hparams is None else rows[i].folder for i in np.flatnonzero(bad)]
         raise TrainingDiverged(f"non-finite loss/Q in chunk {chunk} (seeds {which}); "
                                f"the last good checkpoint (chunk {last_saved}) is kept in {out_dir}")
 
@@ -332,59 +342,11 @@ def _update_bar(bar: Any, learner: Learner, config: TrainConfig, metrics: dict, 
     bar.refresh()
 
 
-def _write_logs(out_dir: Path, seeds: list[int], metrics: dict, chunk: int, elapsed: float, board: Any) -> None:
-    """One log line per seed for this chunk (and its TensorBoard scalars)."""
-    for i, s in enumerate(seeds):
-        line = _log_line(metrics, i, chunk, elapsed)
-        with open(out_dir / f"seed{s}" / LOG_FILE, "a") as f:
-            f.write(line + "\n")
-        if board is not None:
-            board.write(s, json.loads(line))
-
-
 def _save_args(carry: Any):
     import orbax.checkpoint as ocp
 
     return ocp.args.StandardSave(carry)
 
 
-def _snapshot(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, config: TrainConfig,
-              metrics: dict) -> None:
-    """Each still-training seed's current policy → seed<k>/snapshots/ep<episodes>.msgpack (for validation-based
-    selection, `scripts/select_policy.py`). A finished seed's params no longer change, so it writes nothing."""
-    all_params = distributed.gather(carry.train.params)  # every process takes part; process 0 writes
-    for i, s in enumerate(seeds if distributed.is_primary() else ()):
-        if int(metrics["live_steps"][i]) == 0:
-            continue
-        eps = int(metrics["episodes"][i])
-        params = jax.tree_util.tree_map(lambda x, i=i: x[i], all_params)
-        save_policy(out_dir / f"seed{s}" / SNAPSHOT_DIR / f"ep{eps:06d}.msgpack", params, learner.network,
-                    config.frame_stack, config.env, extra={"variant": config.run.name, "seed": s, "episodes": eps})
-
-
-def meta_command(out_dir: Path) -> str:
-    """The training command of the run in `out_dir` (its run record's, the last resume's if any)."""
-    meta = json.loads((out_dir / RUN_FILE).read_text())
-    resumes = meta.get("resumes") or [meta]
-    return resumes[-1].get("command") or meta.get("command") or "lfjax.experiment.run_experiment (no command given)"
-
-
-def _export(out_dir: Path, seeds: list[int], learner: Learner, carry: Any, config: TrainConfig,
-            wall_s: float, steps_before: int) -> None:
-    """Write each seed's final policy file and a summary (process 0 of several: `carry` is gathered)."""
-    env_steps = int(np.min(np.asarray(carry.env_steps))) - steps_before
-    for i, s in enumerate(seeds if distributed.is_primary() else ()):
-        params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
-        save_policy(out_dir / f"seed{s}" / POLICY_FILE, params, learner.network, config.frame_stack, config.env,
-                    extra={"variant": config.run.name, "seed": s})
-        summary = {
-            **stamp(meta_command(out_dir)), "seed": s, "episodes": int(carry.episodes[i]), "env_steps": int(carry.env_steps[i]),
-            "updates": int(carry.train.updates[i]), "params_sha256": params_hash(carry, i),
-            "success_window": float(np.sum(carry.env_state.recent_success[i]) / config.run.success_window),
-            "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,
-        }
-        (out_dir / f"seed{s}" / "summary.json").write_text(json.dumps(summary, indent=1))
-        pack_log(out_dir / f"seed{s}")
-
-
-__all__ = ["RunResult", "TrainingDiverged", "over_seeds", "params_hash", "parse_seeds", "run_experiment"]
+__all__ = ["CONFIG_FILE", "RUN_FILE", "SNAPSHOT_DIR", "RunResult", "TrainingDiverged", "over_seeds", "params_hash", "parse_seeds",
+           "run_experiment"]

@@ -57,18 +57,18 @@ def unpack_log(seed_dir: str | Path) -> None:
 
 
 class TensorBoardWriter:
-    """One tensorboardX writer per seed; `write(seed, row)` adds every scalar of a log row."""
+    """One tensorboardX writer per member folder (`seed<k>`); `write(folder, row)` adds every scalar of a log row."""
 
-    def __init__(self, out_dir: Path, seeds: list[int]) -> None:
+    def __init__(self, out_dir: Path, folders: list[str]) -> None:
         try:
             from tensorboardX import SummaryWriter
         except ImportError:
             raise ValueError("--tensorboard needs tensorboardX: pip install -e '.[tensorboard]'") from None
-        self.writers = {s: SummaryWriter(str(out_dir / f"seed{s}" / "tensorboard")) for s in seeds}
+        self.writers = {f: SummaryWriter(str(out_dir / f / "tensorboard")) for f in folders}
 
-    def write(self, seed: int, row: dict) -> None:
+    def write(self, folder: str, row: dict) -> None:
         step = int(row.get("env_steps", row.get("chunk", 0)))
-        w = self.writers[seed]
+        w = self.writers[folder]
         for k, v in row.items():
             if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in ("chunk", "env_steps"):
                 w.add_scalar(k, v, step)

@@ -14,6 +14,7 @@ CPUs, one task per CPU. Ray is an extra: `pip install -e ".[cluster]"`.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import os
@@ -147,7 +148,7 @@ def start_ray(address: str | None, workers: int):
     return ray
 
 
-def sweep(tasks: list[SweepTask], stop: Path, ray, cpus_per_task: int = 1, eval_episodes: int = 500,
+def run_sweep(tasks: list[SweepTask], stop: Path, ray, cpus_per_task: int = 1, eval_episodes: int = 500,
           land_in: Path | None = None, progress: bool = True) -> list[dict]:
     """Run the tasks on Ray, as many at once as the cluster's CPUs hold (`cpus_per_task` each), submitting a
     task only while `stop` does not exist; a finished task is landed as it comes back (`land_in`)."""
@@ -196,3 +197,58 @@ def write_record(out: Path, rows: list[dict], command: str, seconds: float) -> P
 
 def local_cpus() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def sweep_parser(prog: str = "lfjax sweep") -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=prog, description="Train configs × seed groups as tasks on Ray (lfjax.sweep); "
+                                 "a re-run skips finished tasks and resumes interrupted ones.")
+    ap.add_argument("--config", action="append", required=True, help="a config to train (repeatable)")
+    ap.add_argument("--seed", default="0", help="the seeds of every config: '0..4' (inclusive), '0,2,5' or '3'")
+    ap.add_argument("--seeds-per-task", type=int, default=1, metavar="K", help="seeds vmapped in one task")
+    ap.add_argument("--out", default=None, help="the sweep's folder: <out>/<run name>/seeds<lo>-<hi>/ per task "
+                                                "(default: $LFJAX_RUNS/sweep)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="an override for every config")
+    ap.add_argument("--snapshot-every", type=int, default=None, metavar="K", help="as in lfjax train")
+    ap.add_argument("--eval-episodes", type=int, default=500, help="as in lfjax train; also the landing's episodes")
+    ap.add_argument("--land", default=None, metavar="DIR", help="copy each finished task into DIR/<run name>/ and score "
+                                                                "its seeds there (e.g. results/runs)")
+    ap.add_argument("--address", default=None, help="a running Ray cluster (default: start a local instance)")
+    ap.add_argument("--workers", type=int, default=1, help="the local instance's CPUs, one task each (default 1: "
+                                                           "one training at a time, as a small machine wants)")
+    ap.add_argument("--cpus-per-task", type=int, default=1, help="CPUs a task asks of the cluster")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap
+
+
+def main(argv: list[str] | None = None, prog: str = "lfjax sweep") -> int:
+    """`lfjax sweep`: plan, start Ray, run the tasks, write the record → 0, 1 if a task failed, 2 on bad input."""
+    args = sweep_parser(prog).parse_args(argv)
+    from lfjax.cli import runs_dir
+    from lfjax.provenance import command_line
+
+    start = time.perf_counter()
+    try:
+        from lfjax.seeds import parse_seeds
+
+        out = Path(args.out) if args.out else runs_dir() / "sweep"
+        if args.eval_episodes < 0:
+            raise ValueError(f"--eval-episodes must be an int in [0, inf), got {args.eval_episodes}")
+        if args.cpus_per_task < 1:
+            raise ValueError(f"--cpus-per-task must be an int in [1, inf), got {args.cpus_per_task}")
+        passed = [a for kv in args.set for a in ("--set", kv)]
+        passed += ["--snapshot-every", str(args.snapshot_every)] if args.snapshot_every is not None else []
+        tasks = plan(args.config, parse_seeds(args.seed), args.seeds_per_task, out, tuple(passed))
+        ray = start_ray(args.address, args.workers)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    try:
+        rows = run_sweep(tasks, out / "STOP", ray, args.cpus_per_task, args.eval_episodes,
+                        Path(args.land) if args.land else None, progress=not args.no_progress)
+    finally:
+        ray.shutdown()
+    record = write_record(out, rows, command_line(prog, argv), time.perf_counter() - start)
+    for r in rows:
+        print(f"{r['name']}/{Path(r['out']).name}: {r['status']}" + (f" ({r['seconds']} s)" if r.get("seconds") else ""))
+    print(f"record: {record}")
+    return 1 if any(r["status"] == "failed" for r in rows) else 0

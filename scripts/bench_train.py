@@ -141,8 +141,9 @@ def bench_pqn(config, repeats: int) -> dict:
         c, _ = iteration(c)
     key, eps = jax.random.PRNGKey(1), jnp.float32(0.1)
     rollout = jax.jit(learner.rollout)
-    targets = jax.jit(learner.targets)
-    update = jax.jit(learner.update)
+    lam = config.pqn.lam
+    targets = jax.jit(lambda params, traj: learner.targets(params, traj, lam))
+    update = jax.jit(lambda ts, traj, target, key: learner.update(ts, traj, target, key, learner.optimizer))
     _, traj, _ = rollout(c.train.params, c.env_state, key, eps)
     target = targets(c.train.params, traj)
     holder = {"c": c}

@@ -33,9 +33,9 @@ def test_packed_log_reads_the_same_and_is_reproducible(tmp_path):
 
 def test_tensorboard_writer_writes_scalars(tmp_path):
     pytest.importorskip("tensorboardX")
-    board = TensorBoardWriter(tmp_path, [0])
+    board = TensorBoardWriter(tmp_path, ["seed0"])
     for r in ROWS:
-        board.write(0, r)
+        board.write("seed0", r)
     board.close()
     events = list((tmp_path / "seed0" / "tensorboard").glob("events.out.tfevents.*"))
     assert events and events[0].stat().st_size > 0

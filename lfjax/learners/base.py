@@ -35,8 +35,10 @@ class LearnerCarry:
 
 
 def linear_schedule(start: float, end: float, duration: float, t: jax.Array) -> jax.Array:
-    """start → end linearly over `duration` (counted in whatever t counts), then end."""
-    frac = jnp.clip(jnp.asarray(t, jnp.float32) / max(duration, 1e-9), 0.0, 1.0)
+    """start → end linearly over `duration` (counted in whatever t counts), then end. Any of start, end and
+    duration may be traced (a swept hyperparameter)."""
+    duration = max(duration, 1e-9) if isinstance(duration, (int, float)) else jnp.maximum(duration, 1e-9)
+    frac = jnp.clip(jnp.asarray(t, jnp.float32) / duration, 0.0, 1.0)
     return start + (end - start) * frac
 
 

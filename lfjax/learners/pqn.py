@@ -44,7 +44,10 @@ class PQNTrainState:
 
 @struct.dataclass
 class PQNCarry(LearnerCarry):
-    """Everything one seed's PQN training needs: the common fields alone (`train` a `PQNTrainState`)."""
+    """Everything one seed's PQN training needs: the common fields (`train` a `PQNTrainState`) and, in a
+    hyperparameter sweep, the member's own values of the swept fields (`PQNLearner.sweepable`)."""
+
+    hparams: dict | None = None  # {"pqn.lr": [] float32, …}; None: every value is the config's
 
 
 @struct.dataclass
@@ -93,6 +96,8 @@ class PQNLearner(LearnerBase):
     """The pure pieces of PQN training for one config: `init(key)`, `iteration(carry)`, `chunk(carry)`."""
 
     budget_metric = "env_steps"  # the chunk metric that counts progress towards `budget`
+    # Fields a sweep may give each member its own value of (traced, so every member shares one program)
+    sweepable = ("pqn.lr", "pqn.lr_final", "pqn.lam", "pqn.eps_start", "pqn.eps_end", "pqn.eps_decay_fraction")
     ignored = {"episodes": "pqn.total_env_steps", "replay": None,
                "exploration": "pqn.eps_start / pqn.eps_end / pqn.eps_decay_fraction", "agent.lr": "pqn.lr",
                "agent.max_grad_norm": "pqn.max_grad_norm", "agent.double_q": None, "agent.huber_delta": None,
@@ -115,17 +120,38 @@ class PQNLearner(LearnerBase):
     def budget(self) -> int:
         return self.budget_env_steps
 
-    # -- schedules (functions of counters in the carry) ---------------------------------------------------
-    def epsilon(self, env_steps: jax.Array) -> jax.Array:
-        p = self.config.pqn
-        return linear_schedule(p.eps_start, p.eps_end, p.eps_decay_fraction * self.budget_env_steps, env_steps)
+    # -- hyperparameters and schedules (functions of counters in the carry) -------------------------------
+    def hp(self, c: PQNCarry, field: str) -> float | jax.Array:
+        """A swept field's value for this member (traced), else the config's (a constant of the program)."""
+        if c.hparams is not None and field in c.hparams:
+            return c.hparams[field]
+        section, name = field.split(".")
+        return getattr(getattr(self.config, section), name)
+
+    def epsilon(self, c: PQNCarry) -> jax.Array:
+        decay = self.hp(c, "pqn.eps_decay_fraction") * self.budget_env_steps
+        return linear_schedule(self.hp(c, "pqn.eps_start"), self.hp(c, "pqn.eps_end"), decay, c.env_steps)
+
+    def lr(self, c: PQNCarry) -> optax.Schedule:
+        """The learning rate of the optimizer's step count: the config's, or the member's swept endpoints."""
+        if c.hparams is None or not {"pqn.lr", "pqn.lr_final"} & set(c.hparams):
+            return self._lr
+        return optax.linear_schedule(self.hp(c, "pqn.lr"), self.hp(c, "pqn.lr_final"), self.total_updates)
+
+    def optimizer_of(self, c: PQNCarry) -> optax.GradientTransformation:
+        """`self.optimizer`, or its twin on the member's swept learning rate (the same state layout)."""
+        lr = self.lr(c)
+        if lr is self._lr:
+            return self.optimizer
+        opt = optax.radam(lr) if self.config.pqn.optimizer == "radam" else optax.adam(lr)
+        return optax.chain(optax.clip_by_global_norm(self.config.pqn.max_grad_norm), opt)
 
     # -- init ---------------------------------------------------------------------------------------------
-    def init(self, key: jax.Array) -> PQNCarry:
+    def init(self, key: jax.Array, hparams: dict | None = None) -> PQNCarry:
         params, env_state, key = self.init_common(key)
         ts = PQNTrainState(params=params, opt_state=self.optimizer.init(params), updates=jnp.zeros((), jnp.int32))
         return PQNCarry(train=ts, env_state=env_state, key=key, env_steps=jnp.zeros((), jnp.int32),
-                        finished=jnp.zeros((), bool))
+                        finished=jnp.zeros((), bool), hparams=hparams)
 
     # -- 1. rollout ---------------------------------------------------------------------------------------
     def rollout(self, params: dict, env_state: EpisodeStatsState, key: jax.Array, eps: jax.Array
@@ -146,17 +172,16 @@ class PQNLearner(LearnerBase):
         return env_state, traj, sums
 
     # -- 2. targets ---------------------------------------------------------------------------------------
-    def targets(self, params: dict, traj: Rollout) -> jax.Array:
+    def targets(self, params: dict, traj: Rollout, lam: float | jax.Array) -> jax.Array:
         """Q(λ) returns [T, E] under the rollout's network (one batched pass over the true next observations)."""
         t, e = traj.reward.shape
         q_next = self.network.apply(params, traj.next_obs.reshape(t * e, -1))  # [T·E, A]
         next_value = jnp.max(q_next, axis=-1).reshape(t, e)
-        return q_lambda_targets(traj.reward, traj.terminated, traj.ended, next_value,
-                                self.config.agent.gamma, self.config.pqn.lam)
+        return q_lambda_targets(traj.reward, traj.terminated, traj.ended, next_value, self.config.agent.gamma, lam)
 
     # -- 3. update ----------------------------------------------------------------------------------------
-    def update(self, ts: PQNTrainState, traj: Rollout, target: jax.Array, key: jax.Array
-               ) -> tuple[PQNTrainState, dict]:
+    def update(self, ts: PQNTrainState, traj: Rollout, target: jax.Array, key: jax.Array,
+               optimizer: optax.GradientTransformation) -> tuple[PQNTrainState, dict]:
         """K epochs × M shuffled minibatches of the rollout → (train state, metrics averaged over the steps)."""
         p = self.config.pqn
         n, m = self.rollout_size, p.minibatches
@@ -166,7 +191,7 @@ class PQNLearner(LearnerBase):
 
         def minibatch(ts: PQNTrainState, idx: jax.Array):
             (loss, aux), grads = grad_fn(ts.params, self.network.apply, obs[idx], action[idx], target[idx])
-            upd, opt_state = self.optimizer.update(grads, ts.opt_state, ts.params)
+            upd, opt_state = optimizer.update(grads, ts.opt_state, ts.params)
             ts = ts.replace(params=optax.apply_updates(ts.params, upd), opt_state=opt_state, updates=ts.updates + 1)
             return ts, {"loss": loss, **aux, "grad_norm": optax.global_norm(grads)}
 
@@ -185,12 +210,12 @@ class PQNLearner(LearnerBase):
 
         def work(c: PQNCarry) -> tuple[PQNCarry, dict]:
             key, k_roll, k_upd = jax.random.split(c.key, 3)
-            env_state, traj, sums = self.rollout(c.train.params, c.env_state, k_roll, self.epsilon(c.env_steps))
-            target = self.targets(c.train.params, traj)
-            ts, upd = self.update(c.train, traj, target, k_upd)
+            env_state, traj, sums = self.rollout(c.train.params, c.env_state, k_roll, self.epsilon(c))
+            target = self.targets(c.train.params, traj, self.hp(c, "pqn.lam"))
+            ts, upd = self.update(c.train, traj, target, k_upd, self.optimizer_of(c))
             env_steps = c.env_steps + self.rollout_size
             new = PQNCarry(train=ts, env_state=env_state, key=key, env_steps=env_steps,
-                           finished=env_steps >= self.budget_env_steps)
+                           finished=env_steps >= self.budget_env_steps, hparams=c.hparams)
             return new, {**{k: jnp.sum(v, 0) for k, v in sums.items()}, **upd, "live_steps": jnp.int32(t)}
 
         def skip(c: PQNCarry) -> tuple[PQNCarry, dict]:  # a finished seed stands still
@@ -216,6 +241,5 @@ class PQNLearner(LearnerBase):
             out[k] = jnp.sum(m[k]) / n_live
         out["q_abs_max"] = jnp.max(m["q_abs_max"])
         out["grad_norm_max"] = jnp.max(m["grad_norm_max"])
-        out.update(self.progress_summary(c, c.episodes), epsilon=self.epsilon(c.env_steps),
-                   lr=self._lr(c.train.updates))
+        out.update(self.progress_summary(c, c.episodes), epsilon=self.epsilon(c), lr=self.lr(c)(c.train.updates))
         return c, out
