@@ -36,6 +36,21 @@ def runs_dir() -> Path:
     return Path(os.environ.get("LFJAX_RUNS") or "runs")
 
 
+def compile_cache() -> Path | None:
+    """Turn on JAX's persistent compilation cache, so that a program compiled once on this machine (the training
+    chunk: ≈ 8 s on 2 cores) loads in a fraction of that the next time: `$LFJAX_COMPILE_CACHE` (a folder, or
+    `off`), default `~/.cache/lfjax/jax`; JAX's own `JAX_COMPILATION_CACHE_DIR`, if set, wins. → the folder."""
+    if os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return Path(os.environ["JAX_COMPILATION_CACHE_DIR"])
+    where = os.environ.get("LFJAX_COMPILE_CACHE") or str(Path.home() / ".cache" / "lfjax" / "jax")
+    if where == "off":
+        return None
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", where)  # the same executable: the same bits
+    return Path(where)
+
+
 # ----------------------------------------------------------------------------------------------------------
 # train
 
@@ -107,6 +122,7 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
         from lfjax.distributed import initialize
 
         initialize()  # one process of several (lfjax launch, srun), before anything touches a device
+        compile_cache()
         config = resolve_train_config(args)
         if args.print_config:
             import yaml
@@ -243,6 +259,7 @@ def load_policies(source: str, seeds: str | None = None) -> dict:
 
 def evaluate(argv: list[str] | None = None, prog: str = "lfjax evaluate") -> int:
     args = evaluate_parser(prog).parse_args(argv)
+    compile_cache()
     try:
         source = args.policy or args.controller
         if source is None or (args.policy and args.controller):

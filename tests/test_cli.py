@@ -1,6 +1,7 @@
 """The command line: typed `--set` overrides, `--print-config`, shipped config names, refusals before compiling."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -104,3 +105,14 @@ def test_snapshot_every_is_a_flag():
     assert cli.resolve_train_config(args).run.snapshot_every == 2
     with pytest.raises(ValueError, match=r"run.snapshot_every must be an int in \[0, inf\), got -1"):
         cli.resolve_train_config(cli.train_parser().parse_args(["--snapshot-every", "-1"]))
+
+
+@pytest.mark.parametrize("setting", ["folder", "off"])
+def test_the_compile_cache_is_on_by_default_and_can_be_turned_off(tmp_path, setting):
+    cache = tmp_path / "cache"
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    env["LFJAX_COMPILE_CACHE"] = str(cache) if setting == "folder" else "off"
+    r = subprocess.run([sys.executable, "-m", "lfjax.cli", "evaluate", "--policy", "waypoint", "--episodes", "2",
+                        "--out", str(tmp_path / "eval.json")], capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert (cache.is_dir() and any(cache.iterdir())) == (setting == "folder")  # the compiled rollout is kept
