@@ -137,6 +137,19 @@ def snapshot_aggregate(snapshots_eval: dict, final_per_seed: dict[str, dict] | N
     return out
 
 
+def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2_000, seed: int = 0
+                               ) -> tuple[float, list[float]]:
+    """P(X > Y): the probability that a run of row X scores above a run of row Y on a task (ties count half),
+    averaged over tasks, with its stratified-bootstrap 95% interval (rliable; x [runs_x, tasks], y [runs_y, tasks])."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    with _global_numpy_seed(seed):
+        point, interval = rly.get_interval_estimates({"x,y": (np.asarray(x, float), np.asarray(y, float))},
+                                                     metrics.probability_of_improvement, reps=reps)
+    return float(point["x,y"]), np.asarray(interval["x,y"], float).reshape(-1).tolist()
+
+
 def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2_000
                          ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Per row ({name: [runs, tasks] success}), the fraction of runs with success > τ for each τ, and its
@@ -148,4 +161,4 @@ def performance_profiles(per_row: dict[str, np.ndarray], taus: np.ndarray, reps:
 
 
 __all__ = ["GEOMETRIES", "aggregate", "iqm_ci", "mean_ci", "paper_reference", "performance_profiles",
-           "snapshot_aggregate"]
+           "probability_of_improvement", "snapshot_aggregate"]

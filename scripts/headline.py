@@ -51,8 +51,10 @@ def render(results: Path = ROOT / "results") -> str:
               f"({table['episodes']} greedy episodes per seed and geometry, the evaluation key; mean over seeds "
               "[95% stratified-bootstrap interval]). The default from scratch (`results/pqn_solve.json`, "
               f"`{solve['git_commit'][:7]}`, {cpu}): **{s['solved']} of {s['seeds']} seeds solved** (Hard and fresh "
-              f"geometries both ≥ 99%), {s['wall_s_median']:.0f} s median per seed "
-              f"({s['wall_s_mean']:.0f} s mean, {s['wall_s_max']:.0f} s max), compile and evaluation included; "
+              f"geometries both ≥ 99%); time to solve {s['time_to_solve_s_median']:.0f} s median per seed, "
+              f"{s['time_to_solve_s_max']:.0f} s max (the training process: start-up, compile or the compiled "
+              "program from JAX's cache, training; each seed alone, the first compiling), "
+              f"{s['wall_s_median']:.0f} s with the evaluation; "
               f"lowest seed: Hard {100 * s['hard_min']:.1f}%, fresh {100 * s['generalization_min']:.1f}%."]
     return "\n".join(lines)
 

@@ -3,7 +3,15 @@
 import numpy as np
 import pytest
 
-from lfjax.analysis import GEOMETRIES, aggregate, iqm_ci, mean_ci, paper_reference, snapshot_aggregate
+from lfjax.analysis import (
+    GEOMETRIES,
+    aggregate,
+    iqm_ci,
+    mean_ci,
+    paper_reference,
+    probability_of_improvement,
+    snapshot_aggregate,
+)
 
 
 def test_column_iqms_are_rliables_iqm():
@@ -90,3 +98,14 @@ def test_paper_reference_is_the_printed_table():
     paper = paper_reference()
     assert paper["full"]["success"] == 100.0 and paper["full"]["generalization"] == 74.0
     assert paper["no_dueling"]["success"] == 71.2 and paper["no_stacking"]["success"] == 0.0
+
+
+def test_probability_of_improvement_counts_pairs_and_ties():
+    x = np.array([[1.0, 1.0], [1.0, 0.9], [0.8, 1.0]])  # [runs, tasks]
+    y = np.array([[0.9, 1.0], [0.5, 0.9]])
+    # task 0: each 1.0 beats 0.9 and 0.5 (4 wins), 0.8 beats 0.5 only (1): 5 of 6 pairs;
+    # task 1: each 1.0 ties 1.0 (½) and beats 0.9 (1), 0.9 loses to 1.0 and ties 0.9 (½): 3.5 of 6
+    p, (lo, hi) = probability_of_improvement(x, y, reps=200)
+    assert p == pytest.approx((5 / 6 + 3.5 / 6) / 2)
+    assert 0.0 <= lo <= p <= hi <= 1.0
+    assert probability_of_improvement(y, y, reps=50)[0] == pytest.approx(0.5)

@@ -186,6 +186,21 @@ def test_score_snapshots_scores_the_seeds_asked_for(tmp_path):
         ss.pick_seeds(tmp_path, "three")
 
 
+def test_headline_seeds_scores_a_row_against_another(tiny_results, tmp_path):
+    run = tiny_results / "runs" / "full"
+    out, table = tmp_path / "h.json", tmp_path / "h.md"
+    r = _py("scripts/headline_seeds.py", "--run", str(run), "--seed", "0..1", "--versus", str(run), "--episodes", "3",
+            "--key", "eval", "--out", str(out), "--table", str(table))
+    assert r.returncode == 0, r.stderr[-3000:]
+    data = json.loads(out.read_text())
+    assert data["command"].startswith("python scripts/headline_seeds.py") and data["git_commit"] and data["cpu"]
+    assert set(data["row"]["per_seed"]) == {"seed0", "seed1"} and data["row"]["summary"]["seeds"] == 2
+    assert data["probability_of_improvement"] == 0.5  # a row against itself
+    assert "Probability of improvement" in table.read_text()
+    bad = _py("scripts/headline_seeds.py", "--run", str(run), "--seed", "0..5", "--versus", str(run), "--out", str(out))
+    assert bad.returncode == 2 and "no policy for seeds [2, 3, 4, 5]" in bad.stderr
+
+
 def test_platoon_eval_on_a_tiny_grid(tiny_results, tmp_path):
     out = tmp_path / "grid.json"
     run = tiny_results / "runs" / "full"  # two policies of one architecture: one compiled rollout per mode
