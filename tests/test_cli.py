@@ -90,8 +90,8 @@ def test_evaluate_takes_a_seed_folder(tmp_path, capsys):
     assert cli.evaluate(["--policy", str(POLICY), "--geometry", "hard", "--episodes", "4", "--out", str(out)]) == 0
     data = json.loads(out.read_text())
     assert set(data["results"]) == {"seed0"} and all(data[k] for k in ("command", "git_commit", "cpu"))
-    assert cli.evaluate(["--policy", str(POLICY.parent), "--seed", "9", "--episodes", "4"]) == 2
-    assert "holds no seed9" in capsys.readouterr().err
+    assert cli.evaluate(["--policy", str(POLICY.parent), "--seed", "99", "--episodes", "4"]) == 2
+    assert "holds no seed99" in capsys.readouterr().err
 
 
 def test_the_cli_names_the_geometries_lfjax_defines():
