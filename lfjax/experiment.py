@@ -1,6 +1,7 @@
 """The host-side training loop, one for every learner (`lfjax.learners`): compiled chunks of `learner.chunk`,
-vmapped over seeds and sharded over the visible devices, with logs, a progress bar, orbax checkpoints of the
-whole carry, resume and signals.
+vmapped over seeds (or the members of a hyperparameter sweep, `lfjax.run_files.members`) and sharded over the
+visible devices, of one process or several (`lfjax.distributed`), with logs, a progress bar, orbax checkpoints
+of the whole carry, resume and signals.
 
 Only at chunk boundaries does anything come back to the host: per-chunk metrics (one JSONL line per seed),
 the progress bar, and every `checkpoint_every` chunks a checkpoint. SIGTERM/SIGINT finish the running
@@ -223,12 +224,19 @@ def run_experiment(
             if stop_now:  # every process stops at the same chunk
                 status = "interrupted"
                 break
-    [opened.close() for opened in (bar, board) if opened is not None]
+    _close(bar, board)
     if status == "finished":
         export(out_dir, rows, learner.network, distributed.gather(carry), config, time.time() - t0, steps_before)
     mngr.close()
     distributed.barrier("lfjax: the run's files written")  # before any process reads them (or exits)
     return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
+
+
+def _close(*opened: Any) -> None:
+    """Close the progress bar and the TensorBoard writer, those that were opened."""
+    for thing in opened:
+        if thing is not None:
+            thing.close()
 
 
 def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Learner, init: Any, init_args: Any,

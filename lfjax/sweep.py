@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -90,7 +89,7 @@ def train_command(task: SweepTask, eval_episodes: int) -> list[str]:
 def run_task(task: SweepTask, eval_episodes: int) -> dict:
     """Train one task in a fresh process (what a Ray worker runs): skipped if finished, resumed if its run
     record is there; its output goes to <out>/<name>/<leg>.log. → a row of the sweep's record."""
-    row = {"config": task.config, "name": task.name, "seeds": list(task.seeds), "out": str(task.out)}
+    row = _row(task)
     if task.finished():
         return row | {"status": "skipped", "seconds": 0.0}
     task.out.parent.mkdir(parents=True, exist_ok=True)
@@ -193,10 +192,6 @@ def write_record(out: Path, rows: list[dict], command: str, seconds: float) -> P
                                "tasks": rows}
     (out / RESULT_FILE).write_text(json.dumps(record, indent=1) + "\n")
     return out / RESULT_FILE
-
-
-def local_cpus() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 def sweep_parser(prog: str = "lfjax sweep") -> argparse.ArgumentParser:
