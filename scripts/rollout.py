@@ -3,6 +3,8 @@
 
     python scripts/rollout.py                                   # Hard geometry → docs/figures/waypoint_hard.gif
     python scripts/rollout.py --geometry generalization --seed 4 --out runs/gen.gif
+    python scripts/rollout.py --followers 8 --topology leader --success-mode platoon --follower-law pd_predict \
+        --packet-loss 0.3 --burst-length 5 --out docs/figures/platoon8_bursts.gif   # 8 robots, bursty loss
 
 The geometry is drawn the way the evaluator draws it (`lfjax.evaluate.episode_distribution`): a named fixed
 geometry with the world.md §12 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for
@@ -37,11 +39,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--followers", type=int, default=1, help="number of followers (world.md §17)")
     ap.add_argument("--topology", default="predecessor", choices=("predecessor", "leader"))
     ap.add_argument("--success-mode", default="leader", choices=("leader", "platoon"))
+    ap.add_argument("--follower-law", default="pd", choices=("pd", "pd_predict"), help="world.md §17")
+    ap.add_argument("--packet-loss", type=float, default=0.0, help="each link's loss rate, in [0, 1)")
+    ap.add_argument("--burst-length", type=float, default=0.0,
+                    help="mean length of a loss burst in messages (Gilbert–Elliott; 0: independent losses)")
     args = ap.parse_args(argv)
     if args.every < 1:
         ap.error(f"--every must be an int in [1, inf), got {args.every}")
     if args.fps <= 0:
         ap.error(f"--fps must be in (0, inf), got {args.fps}")
+    if not 0.0 <= args.packet_loss < 1.0:
+        ap.error(f"--packet-loss must be in [0, 1), got {args.packet_loss}")
 
     import jax
     import matplotlib.pyplot as plt
@@ -55,9 +63,10 @@ def main(argv: list[str] | None = None) -> int:
     from lfjax.viz import COLORS, draw_scene, draw_world, make_rollout, param_floats
 
     t0 = time.perf_counter()
-    config = EnvConfig(num_followers=args.followers, follower_topology=args.topology,
-                       success_mode=args.success_mode)
+    config = EnvConfig(num_followers=args.followers, follower_topology=args.topology, success_mode=args.success_mode,
+                       follower_law=args.follower_law, bursts=args.burst_length > 0)
     params = episode_distribution(args.geometry).sample(jax.random.PRNGKey(args.seed))
+    params = params.replace(packet_loss=np.float32(args.packet_loss), burst_length=np.float32(args.burst_length))
     traj = make_rollout(LeaderFollowerEnv(config), WaypointController())(params)
     t_sim = time.perf_counter() - t0
     p = param_floats(params)
@@ -78,8 +87,11 @@ def main(argv: list[str] | None = None) -> int:
     art = draw_scene(ax, traj, 0, params, config, d_coll=False, fontsize=6.5)
     clock = ax.text(0.25, 7.75, "", fontsize=7, va="top", ha="left", family="monospace", zorder=12,
                     bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.8", "alpha": 0.9})
-    platoon = f", {n} followers ({args.topology})" if n > 1 else " geometry"
-    ax.set_title(f"Waypoint controller, {args.geometry}{platoon} (seed {args.seed})", fontsize=8)
+    lossy = f", {args.packet_loss:.0%} loss" + (f" in bursts of {args.burst_length:g}" if args.burst_length else "")
+    platoon = f", {n} followers ({args.topology}{lossy if args.packet_loss else ''})" if n > 1 else " geometry"
+    title = f"Waypoint controller, {args.geometry}{platoon} (seed {args.seed})"
+    long = len(title) > 64  # the platoon's channel in the title: a smaller font fits it
+    ax.set_title(title.replace("Waypoint controller", "Waypoint") if long else title, fontsize=7 if long else 8)
     fig.tight_layout(pad=0.3)
 
     frames = list(range(0, traj.steps + 1, args.every))
