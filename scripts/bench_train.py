@@ -162,7 +162,18 @@ def bench_pqn(config, repeats: int) -> dict:
     best = {k: min(v) for k, v in times.items()}
     n = learner.rollout_size
     parts = best["acting"] + best["targets"] + best["updates"]
+    flops = _iteration_flops(c.train.params, config)
+    peak = matmul_peak(repeats)
     return {
+        "pqn_network_flops_per_row": flops["per_row"],
+        "pqn_iteration_gflop": round(flops["iteration"] / 1e9, 3),
+        "pqn_iteration_gflops_achieved": round(flops["iteration"] / best["iteration"] / 1e9, 1),
+        "pqn_updates_gflops_achieved": round(flops["updates"] / best["updates"] / 1e9, 1),
+        "matmul_peak_gflops": peak,
+        "pqn_updates_over_matmul_peak": round(flops["updates"] / best["updates"] / 1e9 / max(peak.values()), 3),
+        "flops_means": "the network's dense layers only (2·in·out per row and layer; LayerNorm, the env step and "
+                       "the optimizer left out): per env step one forward pass acting, one for the targets, and "
+                       "per epoch a forward and a backward (2× forward) pass",
         "pqn_config": {"num_envs": config.num_envs, "rollout_steps": config.pqn.rollout_steps,
                        "epochs": config.pqn.epochs, "minibatches": config.pqn.minibatches,
                        "hidden": config.agent.hidden, "num_layers": config.agent.num_layers},
@@ -174,6 +185,29 @@ def bench_pqn(config, repeats: int) -> dict:
         "pqn_parts_over_iteration": round(parts / best["iteration"], 3),
         "pqn_acting_env_steps_per_s": round(n / best["acting"]),
     }
+
+
+def _iteration_flops(params: dict, config) -> dict:
+    """Multiply-add FLOPs of one PQN iteration's network passes (see `flops_means` in the output)."""
+    kernels = [x for x in jax.tree_util.tree_leaves(params) if x.ndim == 2]  # Dense kernels [in, out]
+    per_row = int(sum(2 * k.shape[0] * k.shape[1] for k in kernels))
+    rows = config.num_envs * config.pqn.rollout_steps
+    updates = 3 * per_row * rows * config.pqn.epochs  # forward + backward over every transition, per epoch
+    return {"per_row": per_row, "updates": updates, "iteration": 2 * per_row * rows + updates}
+
+
+def matmul_peak(repeats: int) -> dict[str, float]:
+    """GFLOP/s of one float32 matmul on this machine, at the PQN update's layer shape and at a large square one
+    (the fastest of `repeats` timed calls of 10 products each, in this run)."""
+    out = {}
+    for m, k in ((1024, 256), (2048, 2048)):  # x [m, k] times w [k, k], ten times in a chain (none can be skipped)
+        x = jax.random.normal(jax.random.PRNGKey(0), (m, k), jnp.float32)
+        w = jax.random.normal(jax.random.PRNGKey(1), (k, k), jnp.float32) / k
+        f = jax.jit(lambda x, w: jax.lax.fori_loop(0, 10, lambda i, y: y @ w, x))
+        f(x, w).block_until_ready()
+        best = min(_timer(lambda x=x, w=w, f=f: f(x, w))() for _ in range(max(repeats, 3)))
+        out[f"{m}x{k}x{k}"] = round(10 * 2 * m * k * k / best / 1e9, 1)
+    return out
 
 
 def main() -> None:
