@@ -210,6 +210,12 @@ def matmul_peak(repeats: int) -> dict[str, float]:
     return out
 
 
+def _repo_path(path: str) -> str:
+    """A path inside the repository as it is written from its root (result files name no machine's folders)."""
+    p = Path(path).resolve()
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else path
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
@@ -225,7 +231,7 @@ def main() -> None:
             "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     pqn = {}
     if args.only != "dqn":
-        pqn = {**bench_pqn(load_config(args.pqn_config), args.repeats), "pqn_config_file": args.pqn_config}
+        pqn = {**bench_pqn(load_config(args.pqn_config), args.repeats), "pqn_config_file": _repo_path(args.pqn_config)}
         if args.only == "pqn":
             out = {**pqn, "repeats": args.repeats, **meta}
             print(json.dumps(out, indent=1))
