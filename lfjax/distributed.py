@@ -107,7 +107,11 @@ def launch(processes: int, argv: list[str], poll_s: float = 0.2) -> int:
     procs = [subprocess.Popen([sys.executable, "-m", "lfjax.cli", *argv], env=env | {PROCESS_ID: str(i)},
                               stdout=logs[i], stderr=subprocess.STDOUT if i else None, stdin=subprocess.DEVNULL)
              for i in range(processes)]
-    forward = lambda sig, _frame: [p.send_signal(sig) for p in procs if p.poll() is None]  # noqa: E731
+    def forward(sig: int, _frame: Any) -> None:
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(sig)
+
     old = {sig: signal.signal(sig, forward) for sig in (signal.SIGTERM, signal.SIGINT)}
     try:
         rc = _wait_all(procs, poll_s)

@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
@@ -287,11 +286,7 @@ def _place(host: np.ndarray, sharding: NamedSharding) -> jax.Array:
 
 def _init_args(rows: list[Member], sharding: NamedSharding) -> Any:
     """What the jitted init takes: the members' PRNG keys [M, 2]; with a sweep, (keys, {field: [M] values})."""
-    seeds = [m.seed for m in rows]
-    if distributed.several() or rows[0].hparams is not None:
-        keys = _place(np.stack([np.asarray(jax.random.PRNGKey(s)) for s in seeds]), sharding)
-    else:
-        keys = jax.device_put(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), sharding)
+    keys = _place(np.stack([np.asarray(jax.random.PRNGKey(m.seed)) for m in rows]), sharding)  # one way for all
     if rows[0].hparams is None:
         return keys
     return keys, {k: _place(np.array([m.hparams[k] for m in rows], np.float32), sharding) for k in rows[0].hparams}
