@@ -142,5 +142,5 @@ def test_dead_reckoning_moves_the_last_message_on_at_the_sender_s_speed():
 
 
 def test_a_bad_follower_law_is_refused():
-    with pytest.raises(ValueError, match=r"EnvConfig.follower_law must be one of \['pd', 'pd_predict'\]"):
-        EnvConfig(follower_law="cacc")
+    with pytest.raises(ValueError, match=r"EnvConfig.follower_law must be one of \['cacc', 'pd', 'pd_predict'\]"):
+        EnvConfig(follower_law="pid")

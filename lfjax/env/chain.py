@@ -52,11 +52,27 @@ def arcs(cfg: EnvConfig) -> jax.Array:
     return cfg.d_des * jnp.arange(1, cfg.num_followers + 1, dtype=jnp.float32)
 
 
+def num_links(cfg: EnvConfig) -> int:
+    """Links M: one per follower, two under the "cacc" law (the leader's broadcast and the predecessor's)."""
+    return 2 * cfg.num_followers if cfg.follower_law == "cacc" else cfg.num_followers
+
+
 def senders(cfg: EnvConfig, leader: jax.Array, followers: jax.Array) -> jax.Array:
-    """The pose each link carries [N, 3]: robot i − 1 for follower i (predecessor), or the leader."""
-    if cfg.follower_topology == "leader":
-        return jnp.broadcast_to(leader, followers.shape)
-    return jnp.concatenate([leader[None], followers[:-1]])
+    """The pose each link carries [M, 3]: robot i − 1 for follower i (predecessor), or the leader; under
+    "cacc" the leader's for every follower (rows 0..N−1), then each one's predecessor's (rows N..2N−1)."""
+    lead = jnp.broadcast_to(leader, followers.shape)
+    pred = jnp.concatenate([leader[None], followers[:-1]])
+    if cfg.follower_law == "cacc":
+        return jnp.concatenate([lead, pred])
+    return lead if cfg.follower_topology == "leader" else pred
+
+
+def reference(cfg: EnvConfig, links: jax.Array) -> jax.Array:
+    """The rows [N, ...] of a per-link array [M, ...] that the topology's targets come from."""
+    if cfg.follower_law != "cacc":
+        return links
+    n = cfg.num_followers
+    return links[:n] if cfg.follower_topology == "leader" else links[n:]
 
 
 def targets(cfg: EnvConfig, received: jax.Array, trail: jax.Array | None) -> jax.Array:

@@ -15,7 +15,7 @@ from lfjax.env.reward import RewardConfig
 
 MAX_FOLLOWERS = 8
 TOPOLOGIES = ("leader", "predecessor")
-FOLLOWER_LAWS = ("pd", "pd_predict")
+FOLLOWER_LAWS = ("pd", "pd_predict", "cacc")
 SUCCESS_MODES = ("leader", "platoon")
 FOLLOWER_OBS = ("first", "first_and_last")
 TRAIL_SPACING = 0.25  # × d_des, breadcrumb spacing of the leader topology's received path
@@ -50,8 +50,13 @@ class EnvConfig:
     num_followers: int = 1  # N followers in a chain behind the leader
     follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
     # "pd": eq. 4 on the newest message (the paper's); "pd_predict": eq. 4 on the sender's pose dead-reckoned
-    # through lost messages (graceful degradation, §17; the same as "pd" while nothing is lost)
+    # through lost messages (graceful degradation, §17; the same as "pd" while nothing is lost); "cacc": the
+    # leader–predecessor cooperative law (§17): two links per follower, the leader's speed as feed-forward and
+    # a gap law on the predecessor, both dead-reckoned through lost messages
     follower_law: str = "pd"
+    cacc_k_ff: float = 1.0  # "cacc": gain on the leader's estimated speed added to eq. 4's v (1: all of it)
+    cacc_k_gap: float = 1.0  # "cacc": 1/s, the gap law's speed cap v_pred + k_gap·(gap − cacc_min_gap)
+    cacc_min_gap: float = 0.7  # "cacc": m, the centre distance to the predecessor the gap law closes to
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
     bursts: bool = False  # compile the Gilbert–Elliott loss chain (§17): EnvParams.burst_length then applies
@@ -96,9 +101,9 @@ class EnvConfig:
             need(name, isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, "in [0, inf)")
 
         for name in ("dt", "max_range", "body_radius", "goal_radius", "d_des", "follower_v_max",
-                     "follower_omega_max", "obs_pos_scale", "obs_dlf_scale"):
+                     "follower_omega_max", "obs_pos_scale", "obs_dlf_scale", "cacc_k_gap", "cacc_min_gap"):
             pos(name)
-        for name in ("k_vp", "k_vd", "k_wp", "k_wd"):
+        for name in ("k_vp", "k_vd", "k_wp", "k_wd", "cacc_k_ff"):
             nonneg(name)
         need("max_steps", isinstance(self.max_steps, int) and self.max_steps >= 1, "an int in [1, inf)")
         need("num_beams", isinstance(self.num_beams, int) and self.num_beams >= 1, "an int in [1, inf)")

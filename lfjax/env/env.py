@@ -46,11 +46,12 @@ LEADER_ONLY_TERMS = ("r_prog", "r_orient", "r_vel", "r_check", "r_smooth", "r_li
 @struct.dataclass
 class EnvState:
     """One env's state; every leaf is an array (batched along a leading axis inside a vmap). N followers,
-    L = tau_delay + 1 buffer slots, K = `EnvConfig.trail_length` breadcrumbs."""
+    M = `chain.num_links` links (N; 2N under "cacc"), L = tau_delay + 1 buffer slots, K = `EnvConfig.trail_length`
+    breadcrumbs."""
 
     leader: jax.Array  # [3] (x, y, θ)
     follower: jax.Array  # [N, 3] follower i at row i − 1
-    delay_buffer: jax.Array  # [N, L, 3] the last L messages sent on each link (ring buffer)
+    delay_buffer: jax.Array  # [M, L, 3] the last L messages sent on each link (ring buffer)
     delay_head: jax.Array  # [] int32, next write slot
     follower_errors: jax.Array  # [N, 3] previous (e_x, e_y, e_θ) for the PD derivative
     prev_action: jax.Array  # [2] previous (v, ω) of the leader
@@ -66,20 +67,20 @@ class EnvState:
     terminated: jax.Array  # [] bool (success or collision)
     truncated: jax.Array  # [] bool (time-out)
     info: dict  # reward terms, "outcome" [] int32, "lidar_min", "follower_clearance", "goal_distance", ...
-    delay_arrival: jax.Array  # [N, L] int32 step at which each buffered message arrives (NEVER: lost)
-    received: jax.Array  # [N, 3] the newest message each follower has received
-    received_step: jax.Array  # [N] int32 the step it was sent
+    delay_arrival: jax.Array  # [M, L] int32 step at which each buffered message arrives (NEVER: lost)
+    received: jax.Array  # [M, 3] the newest message each link has delivered
+    received_step: jax.Array  # [M] int32 the step it was sent
     trail: jax.Array | None  # [N, K, 2] breadcrumbs of the received leader path, newest first (leader topology)
     leader_arrived: jax.Array  # [] bool, the leader has reached the goal (platoon mode: autopilot)
     # Robot dynamics (world.md §18); None unless EnvConfig.dynamics is enabled. R = N + 1 robots, leader first.
     velocity: jax.Array | None = None  # [R, 2] each robot's executed (v, ω)
     command_history: jax.Array | None = None  # [R, MAX_LAG_STEPS + 1, 2] each robot's commands, newest first
     robot_dynamics: dyn.RobotDynamics | None = None  # this episode's [R] limits, lags and time constants
-    link_bad: jax.Array | None = None  # [N] bool, each link's Gilbert–Elliott state (EnvConfig.bursts; §17)
-    # follower_law "pd_predict" (§17); None otherwise: the message before the newest, and the sender poses used
-    received_prev: jax.Array | None = None  # [N, 3]
-    received_prev_step: jax.Array | None = None  # [N] int32
-    link_estimate: jax.Array | None = None  # [N, 3] each follower's estimate of its sender's pose
+    link_bad: jax.Array | None = None  # [M] bool, each link's Gilbert–Elliott state (EnvConfig.bursts; §17)
+    # follower_law "pd_predict" or "cacc" (§17); None with "pd": the message before the newest, and the sender poses used
+    received_prev: jax.Array | None = None  # [M, 3]
+    received_prev_step: jax.Array | None = None  # [M] int32
+    link_estimate: jax.Array | None = None  # [M, 3] each link's estimate of its sender's pose
 
 
 class Command(NamedTuple):
@@ -97,17 +98,18 @@ class Command(NamedTuple):
 class Links(NamedTuple):
     """The follower links after this step's messages (world.md §6, §17)."""
 
-    buffer: jax.Array  # [N, L, 3]
+    buffer: jax.Array  # [M, L, 3]
     head: jax.Array  # []
-    arrival: jax.Array  # [N, L]
-    received: jax.Array  # [N, 3]
-    received_step: jax.Array  # [N]
+    arrival: jax.Array  # [M, L]
+    received: jax.Array  # [M, 3]
+    received_step: jax.Array  # [M]
     trail: jax.Array | None  # [N, K, 2]
     targets: jax.Array  # [N, 2] each follower's virtual target
-    link_bad: jax.Array | None  # [N] bool, the burst chain's states (None without bursts)
-    prev: jax.Array | None  # [N, 3] the message before the newest ("pd_predict")
-    prev_step: jax.Array | None  # [N]
-    estimate: jax.Array | None  # [N, 3] the sender poses the targets come from ("pd_predict")
+    link_bad: jax.Array | None  # [M] bool, the burst chain's states (None without bursts)
+    prev: jax.Array | None  # [M, 3] the message before the newest ("pd_predict", "cacc")
+    prev_step: jax.Array | None  # [M]
+    estimate: jax.Array | None  # [M, 3] the sender poses the targets come from ("pd_predict", "cacc")
+    feed: tuple | None  # "cacc": the leader's speed [N], each predecessor's pose [N, 3] and speed [N]
 
 
 class Motion(NamedTuple):
@@ -143,7 +145,7 @@ class LeaderFollowerEnv:
     def follower_targets(self, state: EnvState) -> jax.Array:
         """The points [N, 2] the followers chased on the last step (at reset: their start positions)."""
         senders = state.received if state.link_estimate is None else state.link_estimate
-        return chain.targets(self.config, senders, state.trail)
+        return chain.targets(self.config, chain.reference(self.config, senders), state.trail)
 
     def _observed_scan(self, key: jax.Array, leader: jax.Array, segments: jax.Array, f: flt.FaultParams) -> jax.Array:
         """What the faulty LiDAR reports: a scan at heading θ + scan_offset, with noise and dropout → [N]."""
@@ -154,14 +156,14 @@ class LeaderFollowerEnv:
         """Start an episode at the pose in `params` (the start jitter comes from the geometry sampler; the key
         only drives the fault model and the robot dynamics, when they are enabled)."""
         cfg = self.config
-        n, length_ = cfg.num_followers, cfg.tau_delay + 1
+        n, m, length_ = cfg.num_followers, chain.num_links(cfg), cfg.tau_delay + 1
         params = geo.as_arrays(params)
         leader = jnp.stack([params.start_x, params.start_y, wrap_angle(params.start_theta)])
         follower = chain.start_chain(cfg, leader)  # [N, 3]
-        sent = chain.senders(cfg, leader, follower)  # [N, 3]
+        sent = chain.senders(cfg, leader, follower)  # [M, 3]
         buffer, head = jax.vmap(fol.init_delay_buffer, in_axes=(0, None))(sent, cfg.tau_delay)
         trail = chain.start_trail(cfg, leader, follower)
-        errors = jax.vmap(fol.point_errors)(follower, chain.targets(cfg, sent, trail))
+        errors = jax.vmap(fol.point_errors)(follower, chain.targets(cfg, chain.reference(cfg, sent), trail))
         segments = geo.wall_segments(params)
         ranges = self._scan(leader, segments)
         f_clear = jax.vmap(clearance, in_axes=(0, None))(follower[:, :2], segments)  # [N]
@@ -175,7 +177,7 @@ class LeaderFollowerEnv:
             robot_dynamics = dyn.sample(jax.random.fold_in(key, 3), cfg.dynamics, n + 1)
             velocity, history = jnp.zeros((n + 1, 2), jnp.float32), dyn.init_history(n + 1)
         # fold_in(key, 4): the burst chain's first states, apart from the faults' and the dynamics' streams
-        link_bad = fol.burst_start(jax.random.fold_in(key, 4), n, params.packet_loss) if cfg.bursts else None
+        link_bad = fol.burst_start(jax.random.fold_in(key, 4), m, params.packet_loss) if cfg.bursts else None
         info = {k: jnp.zeros((), jnp.float32) for k in REWARD_TERMS}
         info.update(
             outcome=jnp.zeros((), jnp.int32), lidar_min=smallest(ranges), follower_clearance=f_clear[0],
@@ -189,15 +191,15 @@ class LeaderFollowerEnv:
             step_count=jnp.zeros((), jnp.int32), faults=faults, commands=flt.init_commands(),
             drift=jnp.zeros((3,), jnp.float32), obs=obs, reward=jnp.zeros((), jnp.float32),
             terminated=false, truncated=false, info=info,
-            delay_arrival=jnp.zeros((n, length_), jnp.int32),  # the start fill counts as received at step 0
-            received=sent, received_step=jnp.zeros((n,), jnp.int32), trail=trail, leader_arrived=false,
+            delay_arrival=jnp.zeros((m, length_), jnp.int32),  # the start fill counts as received at step 0
+            received=sent, received_step=jnp.zeros((m,), jnp.int32), trail=trail, leader_arrived=false,
             velocity=velocity, command_history=history, robot_dynamics=robot_dynamics, link_bad=link_bad,
             **self._start_estimate(sent),
         )
 
     def _start_estimate(self, sent: jax.Array) -> dict:
         """The graceful-degradation law's state at reset: the start fill as both messages (no motion)."""
-        if self.config.follower_law != "pd_predict":
+        if self.config.follower_law == "pd":
             return {}
         zero = jnp.zeros(sent.shape[:1], jnp.int32)
         return dict(received_prev=sent, received_prev_step=zero, link_estimate=sent)
@@ -222,7 +224,7 @@ class LeaderFollowerEnv:
         params = geo.as_arrays(params)
         cmd = self._leader_command(key, state, action)
         links = self._links(key, state, params)
-        motion = self._move(state, cmd, links.targets)
+        motion = self._move(state, cmd, links)
         segments = geo.wall_segments(params)
         ranges = self._scan(motion.leader, segments)  # [num_beams], the truth
         contacts = detect(cfg, segments, params.d_coll, ranges, state.leader, motion.leader, state.follower,
@@ -275,7 +277,7 @@ class LeaderFollowerEnv:
         """Every link sends its robot's pose of s_{t−1} through the channel; each follower's target comes from
         the newest message it has received (Convention 1: all robots move from s_{t−1})."""
         cfg = self.config
-        delay, lost = fol.channel_draws(key, cfg.num_followers, params.delay_min, params.delay_max,
+        delay, lost = fol.channel_draws(key, chain.num_links(cfg), params.delay_min, params.delay_max,
                                         params.packet_loss)
         link_bad = state.link_bad
         if cfg.bursts:  # losses in runs; burst_length 0 keeps the independent draws above
@@ -286,23 +288,34 @@ class LeaderFollowerEnv:
             chain.senders(cfg, state.leader, state.follower), state.step_count + 1, delay, lost)
         trail = state.trail
         if cfg.follower_topology == "leader":
-            trail = jax.vmap(fol.trail_push, in_axes=(0, 0, None))(trail, received[:, :2], chain.trail_spacing(cfg))
+            trail = jax.vmap(fol.trail_push, in_axes=(0, 0, None))(trail, chain.reference(cfg, received)[:, :2],
+                                                                   chain.trail_spacing(cfg))
         prev, prev_step, estimate, senders = state.received_prev, state.received_prev_step, None, received
-        if cfg.follower_law == "pd_predict":
+        if cfg.follower_law != "pd":  # both other laws dead-reckon every link through lost messages
             prev, prev_step = fol.shift_history(state.received, state.received_step, received_step, prev, prev_step)
             estimate = senders = fol.dead_reckon(received, received_step, prev, prev_step, state.step_count + 1,
                                                  params.delay_max, cfg.dt)
-        return Links(buffer, head, arrival, received, received_step, trail, chain.targets(cfg, senders, trail),
-                     link_bad, prev, prev_step, estimate)
+        feed = None
+        if cfg.follower_law == "cacc":  # the leader's speed (rows < N) and each predecessor's pose and speed
+            v, _ = fol.sender_velocity(received, received_step, prev, prev_step, cfg.dt)  # [2N]
+            n = cfg.num_followers
+            feed = (v[:n], estimate[n:], v[n:])
+        return Links(buffer, head, arrival, received, received_step, trail,
+                     chain.targets(cfg, chain.reference(cfg, senders), trail), link_bad, prev, prev_step, estimate,
+                     feed)
 
-    def _move(self, state: EnvState, cmd: Command, targets: jax.Array) -> Motion:
-        """The followers' eq.-4 PD commands towards `targets` [N, 2], then every robot moves one dt: exact
-        arcs, or through each robot's lag, time constant and limits with dynamics (world.md §18)."""
+    def _move(self, state: EnvState, cmd: Command, links: Links) -> Motion:
+        """The followers' commands towards their targets (eq. 4's PD, or the "cacc" law), then every robot
+        moves one dt: exact arcs, or through each robot's lag, time constant and limits with dynamics (§18)."""
         cfg = self.config
-        errors = jax.vmap(fol.point_errors)(state.follower, targets)  # [N, 3]
-        pd = lambda e, e_prev: fol.pd_command(e, e_prev, cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp, cfg.k_wd,  # noqa: E731
-                                              cfg.follower_v_max, cfg.follower_omega_max)
-        v_f, omega_f = jax.vmap(pd)(errors, state.follower_errors)  # [N], [N]
+        errors = jax.vmap(fol.point_errors)(state.follower, links.targets)  # [N, 3]
+        gains = (cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp, cfg.k_wd, cfg.follower_v_max, cfg.follower_omega_max)
+        if cfg.follower_law == "cacc":
+            law = lambda e, e_prev, pose, *feed: fol.cacc_command(  # noqa: E731
+                e, e_prev, pose, *feed, *gains, cfg.cacc_k_ff, cfg.cacc_k_gap, cfg.cacc_min_gap)
+            v_f, omega_f = jax.vmap(law)(errors, state.follower_errors, state.follower, *links.feed)
+        else:
+            v_f, omega_f = jax.vmap(lambda e, e_prev: fol.pd_command(e, e_prev, *gains))(errors, state.follower_errors)
         if not cfg.dynamics.enabled:
             leader = unicycle_step(state.leader, cmd.v_exec, cmd.omega_exec, cfg.dt)
             follower = jax.vmap(unicycle_step, in_axes=(0, 0, 0, None))(state.follower, v_f, omega_f, cfg.dt)

@@ -124,17 +124,26 @@ def shift_history(old: jax.Array, old_step: jax.Array, new_step: jax.Array, prev
     return jnp.where(moved[:, None], old, prev), jnp.where(moved, old_step, prev_step)
 
 
-def dead_reckon(received: jax.Array, received_step: jax.Array, prev: jax.Array, prev_step: jax.Array,
-                t: jax.Array, delay_max: jax.Array, dt: float) -> jax.Array:
-    """Each link's estimate [N, 3] of its sender's pose, for the graceful-degradation law (world.md §17): the
-    newest message, moved on at the sender's (v, ω) estimated from the last two messages, by as many steps as
-    it is older than the channel's largest delay (0 while nothing is lost: then the message itself)."""
+def sender_velocity(received: jax.Array, received_step: jax.Array, prev: jax.Array, prev_step: jax.Array,
+                    dt: float) -> tuple[jax.Array, jax.Array]:
+    """Each link's estimate of its sender's (v [N], ω [N]) from its last two messages [N, 3] (sent at
+    received_step, prev_step [N]): the displacement along the older pose's heading and the wrapped heading
+    change, each over the time between them; (0, 0) before two distinct messages have arrived."""
     span = (received_step - prev_step).astype(jnp.float32) * dt  # [N] s between the two messages
     ok = span > 0
     span = jnp.where(ok, span, 1.0)
     d = received[:, :2] - prev[:, :2]  # [N, 2]
     v = jnp.where(ok, (d[:, 0] * jnp.cos(prev[:, 2]) + d[:, 1] * jnp.sin(prev[:, 2])) / span, 0.0)
     omega = jnp.where(ok, wrap_angle(received[:, 2] - prev[:, 2]) / span, 0.0)
+    return v, omega
+
+
+def dead_reckon(received: jax.Array, received_step: jax.Array, prev: jax.Array, prev_step: jax.Array,
+                t: jax.Array, delay_max: jax.Array, dt: float) -> jax.Array:
+    """Each link's estimate [N, 3] of its sender's pose, for the graceful-degradation law (world.md §17): the
+    newest message, moved on at the sender's (v, ω) estimated from the last two messages, by as many steps as
+    it is older than the channel's largest delay (0 while nothing is lost: then the message itself)."""
+    v, omega = sender_velocity(received, received_step, prev, prev_step, dt)
     gap = jnp.maximum(t - received_step - delay_max, 0).astype(jnp.float32) * dt  # [N] s beyond the delay
     moved = jax.vmap(unicycle_step)(received, v, omega, gap)  # exact arcs of `gap` s
     return jnp.where((gap > 0)[:, None], moved, received)  # the message itself, bit for bit, while none is lost
@@ -187,3 +196,23 @@ def point_along_path(points: jax.Array, s: jax.Array | float) -> jax.Array:
     cand = points[:-1] + frac[:, None] * seg  # [M-1, 2]
     pick = inside & ~jnp.concatenate([jnp.zeros((1,), bool), jnp.cumsum(inside)[:-1] > 0])  # the first one
     return jnp.where(s <= 0, points[0], jnp.sum(jnp.where(pick[:, None], cand, 0.0), 0))
+
+
+def cacc_command(errors: jax.Array, prev_errors: jax.Array, follower_pose: jax.Array, leader_speed: jax.Array,
+                 predecessor: jax.Array, predecessor_speed: jax.Array, dt: float, k_vp: float, k_vd: float,
+                 k_wp: float, k_wd: float, v_max: float, omega_max: float, k_ff: float, k_gap: float,
+                 min_gap: float) -> tuple[jax.Array, jax.Array]:
+    """The leader–predecessor cooperative law (world.md §17) for one follower: eq. 4 towards its target with
+    the leader's estimated speed as feed-forward, v = k_vp·e_x + k_vd·ė_x + k_ff·v_L·max(cos e_θ, 0), capped
+    by a gap law on the predecessor's estimated pose [3] and speed while it is ahead,
+    v ≤ v_pred + k_gap·(‖p_pred − p‖ − min_gap); v ∈ [0, v_max], ω is eq. 4's. errors, prev_errors: [3]."""
+    _, omega = pd_command(errors, prev_errors, dt, k_vp, k_vd, k_wp, k_wd, v_max, omega_max)
+    de_x = (errors[0] - prev_errors[0]) / dt
+    v = k_vp * errors[0] + k_vd * de_x + k_ff * leader_speed * jnp.maximum(jnp.cos(errors[2]), 0.0)
+    ahead = point_errors(follower_pose, predecessor[:2])  # the predecessor in the follower frame
+    gap = jnp.sqrt(ahead[0] * ahead[0] + ahead[1] * ahead[1])
+    cap = jnp.where(ahead[0] > 0, jnp.maximum(predecessor_speed, 0.0) + k_gap * (gap - min_gap), v_max)
+    v = jnp.clip(v, 0.0, v_max)
+    # a capped follower slows along the curve it was on (ω scaled with v), rather than turning tighter
+    scale = jnp.where(v > cap, jnp.maximum(cap, 0.0) / jnp.maximum(v, 1e-6), 1.0)
+    return v * scale, omega * scale
