@@ -91,13 +91,17 @@ class ChannelConfig:
     # inclusive range of an episode's mean loss-burst length, messages ((0, 0): independent losses; else within
     # [1, 100], and env.bursts must be on)
     burst_length: tuple[float, float] = (0.0, 0.0)
+    # inclusive range of an episode's platoon size, followers ((0, 0): all of env.num_followers; else ints within
+    # [1, env.num_followers], and env.variable_platoon must be on)
+    platoon_size: tuple[int, int] = (0, 0)
 
     def distribution(self, tau_delay: int) -> ChannelDistribution | None:
         """The sampler, or None when off (the sampler then computes exactly what it did before)."""
         if not self.randomise:
             return None
         return ChannelDistribution.make(tuple(self.delay_min), tuple(self.delay_max), tuple(self.packet_loss),
-                                        tau_delay=tau_delay, burst_length=tuple(self.burst_length))
+                                        tau_delay=tau_delay, burst_length=tuple(self.burst_length),
+                                        platoon_size=tuple(self.platoon_size))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -80,12 +80,15 @@ def validate(cfg: TrainConfig) -> None:
     c = cfg.channel
     try:  # the ranges are checked even when off, so a config never carries an invalid one
         ChannelDistribution.make(tuple(c.delay_min), tuple(c.delay_max), tuple(c.packet_loss), cfg.env.tau_delay,
-                                 tuple(c.burst_length))
+                                 tuple(c.burst_length), tuple(c.platoon_size))
     except (ValueError, TypeError) as err:
         raise ValueError(f"channel: {err}") from None
     if tuple(c.burst_length) != (0, 0) and not cfg.env.bursts:
         _fail("channel.burst_length", "(0, 0) unless env.bursts is true (the burst chain is compiled only then)",
               c.burst_length)
+    if tuple(c.platoon_size) != (0, 0) and not (cfg.env.variable_platoon and c.platoon_size[1] <= cfg.env.num_followers):
+        _fail("channel.platoon_size", f"(0, 0) unless env.variable_platoon is true, and within [1, env.num_followers = "
+              f"{cfg.env.num_followers}]", c.platoon_size)
     for name in ("name", "label", "group"):
         if not isinstance(getattr(cfg.run, name), str):
             _fail(f"run.{name}", "a str", getattr(cfg.run, name))

@@ -71,19 +71,22 @@ def test_each_follower_hears_the_leader_and_its_predecessor(topology):
     assert env.follower_targets(jax.tree_util.tree_map(lambda x: x[-1], states)).shape == (n, 2)
 
 
+def _final_gaps(law: str) -> np.ndarray:
+    """Each link's gap [N] after the leader drives 2.5 s at full speed and stands still for 10 s."""
+    cfg = EnvConfig(num_followers=4, follower_topology="leader", follower_law=law, d_des=0.55)
+    env, params = LeaderFollowerEnv(cfg), geo.fixed_geometry()
+    key = jax.random.PRNGKey(0)
+    fast = jnp.argmax(env.actions[:, 0] - jnp.abs(env.actions[:, 1]))  # full speed, straightest
+    stop = jnp.argmin(env.actions[:, 0] + jnp.abs(env.actions[:, 1]))  # standing still
+    actions = jnp.concatenate([jnp.full((25,), fast), jnp.full((100,), stop)]).astype(jnp.int32)
+    step = lambda s, a: (env.step(key, s, a, params),) * 2  # noqa: E731
+    _, states = jax.jit(lambda s: jax.lax.scan(step, s, actions))(env.reset(key, params))
+    robots = np.concatenate([np.asarray(states.leader)[:, None, :2], np.asarray(states.follower)[..., :2]], 1)
+    return np.linalg.norm(robots[-1, 1:] - robots[-1, :-1], axis=-1)
+
+
 def test_the_gap_law_holds_a_wider_gap_than_the_path_asks():
     """d_des 0.55 m: the paper's law closes each link to about d_des behind a leader that stops; `cacc` keeps
     every robot about cacc_min_gap (0.7 m) behind the one ahead."""
-    final = {}
-    for law in ("pd", "cacc"):
-        cfg = EnvConfig(num_followers=4, follower_topology="leader", follower_law=law, d_des=0.55)
-        env, params = LeaderFollowerEnv(cfg), geo.fixed_geometry()
-        key = jax.random.PRNGKey(0)
-        fast = jnp.argmax(env.actions[:, 0] - jnp.abs(env.actions[:, 1]))  # full speed, straightest
-        stop = jnp.argmin(env.actions[:, 0] + jnp.abs(env.actions[:, 1]))  # standing still
-        actions = jnp.concatenate([jnp.full((25,), fast), jnp.full((100,), stop)]).astype(jnp.int32)
-        step = lambda s, a: (env.step(key, s, a, params),) * 2  # noqa: E731
-        _, states = jax.jit(lambda s: jax.lax.scan(step, s, actions))(env.reset(key, params))
-        robots = np.concatenate([np.asarray(states.leader)[:, None, :2], np.asarray(states.follower)[..., :2]], 1)
-        final[law] = np.linalg.norm(robots[-1, 1:] - robots[-1, :-1], axis=-1)  # [N] each link's gap
-    assert final["pd"].min() < 0.6 and final["cacc"].min() > 0.66, final
+    pd, cacc = _final_gaps("pd"), _final_gaps("cacc")
+    assert pd.min() < 0.6 and cacc.min() > 0.66, (pd, cacc)

@@ -13,14 +13,16 @@ from lfjax.env.config import TRAIL_SPACING, EnvConfig
 START_WALL_MARGIN = 0.5  # m, a folded start chain turns this far from the side wall (world.md §17)
 
 
-def start_chain(cfg: EnvConfig, leader: jax.Array) -> jax.Array:
+def start_chain(cfg: EnvConfig, leader: jax.Array, present: jax.Array | None = None) -> jax.Array:
     """The followers' start poses [N, 3] behind the leader pose [3] (world.md §17).
 
     Follower 1 sits d_des behind the leader along its heading (world.md §2). Two in a straight line do not
     fit below the inner wall, so the chain folds: from follower 1 it runs along the row y = y_1 towards the
     side wall with more room, each d_des from the last, turns up one row (d_des) START_WALL_MARGIN from that
     wall, and runs back. Each follower k < N faces the one in front from its successor's side (so the one
-    behind sits exactly d_des behind it along its heading, eq. 4's target); the last faces its predecessor."""
+    behind sits exactly d_des behind it along its heading, eq. 4's target); the last faces its predecessor.
+    With `present` [N] (a per-episode platoon size) the last present follower is the last: the first k
+    followers start where a k-follower chain starts."""
     first = leader - jnp.stack([cfg.d_des * jnp.cos(leader[2]), cfg.d_des * jnp.sin(leader[2]), 0.0])  # [3]
     n = cfg.num_followers
     if n == 1:
@@ -34,7 +36,32 @@ def start_chain(cfg: EnvConfig, leader: jax.Array) -> jax.Array:
     up = (j > n1).astype(jnp.float32)
     pts = jnp.concatenate([first[None, :2], first[None, :2] + d * jnp.stack([sx * along, up], -1)])  # [N, 2]
     ahead = jnp.concatenate([pts[:-1] - pts[1:], (pts[-2] - pts[-1])[None]])  # [N, 2] towards the front
-    return jnp.concatenate([pts, jnp.arctan2(ahead[:, 1], ahead[:, 0])[:, None]], -1)
+    poses = jnp.concatenate([pts, jnp.arctan2(ahead[:, 1], ahead[:, 0])[:, None]], -1)
+    if present is None:
+        return poses
+    last = jnp.sum(present.astype(jnp.int32)) - 1
+    to_front = pts[jnp.maximum(last - 1, 0)] - pts[last]  # the last present one faces its predecessor
+    heading = jnp.where(last == 0, first[2], jnp.arctan2(to_front[1], to_front[0]))  # alone: the paper's pose
+    return poses.at[last, 2].set(heading)
+
+
+def present(cfg: EnvConfig, platoon_size: jax.Array) -> jax.Array | None:
+    """Which followers take part in this episode [N] bool: the first `platoon_size` (all at 0); None unless
+    `variable_platoon` (then every follower always does)."""
+    if not cfg.variable_platoon:
+        return None
+    n = cfg.num_followers
+    size = jnp.where(platoon_size > 0, jnp.minimum(platoon_size, n), n)
+    return jnp.arange(n) < size
+
+
+def seen(followers: jax.Array, clear: jax.Array, present: jax.Array | None) -> tuple[jax.Array, jax.Array]:
+    """The rows the observation reads (follower 1 first, the platoon's last follower last): the followers
+    [N, 3] and their clearances [N] as they are, or follower 1 and the last present one ([2, 3], [2])."""
+    if present is None:
+        return followers, clear
+    last = jnp.sum(present.astype(jnp.int32)) - 1
+    return jnp.stack([followers[0], followers[last]]), jnp.stack([clear[0], clear[last]])
 
 
 def chain_path(leader: jax.Array, followers: jax.Array) -> jax.Array:

@@ -30,10 +30,11 @@ def pairs(num_robots: int) -> list[tuple[int, int]]:
 
 
 def detect(cfg: EnvConfig, segments: jax.Array, d_coll: jax.Array, ranges: jax.Array,
-           leader_before: jax.Array, leader: jax.Array, followers_before: jax.Array, followers: jax.Array
-           ) -> Contacts:
+           leader_before: jax.Array, leader: jax.Array, followers_before: jax.Array, followers: jax.Array,
+           present: jax.Array | None = None) -> Contacts:
     """The contacts of a step from poses before → after (leader [3], followers [N, 3]) among the wall
-    segments, with the leader's true scan `ranges` [num_beams]."""
+    segments, with the leader's true scan `ranges` [num_beams]; a follower not `present` [N] (a per-episode
+    platoon size, world.md §17) touches nothing."""
     n = cfg.num_followers
     lidar_min = smallest(ranges)
     l_clear = clearance(leader[:2], segments)
@@ -43,12 +44,16 @@ def detect(cfg: EnvConfig, segments: jax.Array, d_coll: jax.Array, ranges: jax.A
         leader_hit = leader_hit | (lidar_min < d_coll)
     f_cross = jax.vmap(crosses_any, in_axes=(0, 0, None))(followers_before[:, :2], followers[:, :2], segments)
     wall_hit = (f_clear < cfg.body_radius) | f_cross  # [N]
+    if present is not None:
+        wall_hit = wall_hit & present
     # Every pair of robots (0 = the leader); a follower is "involved" if it hit a wall or another robot.
     robots = jnp.concatenate([leader[None, :2], followers[:, :2]])  # [N + 1, 2]
     involved = [wall_hit[k] for k in range(n)]
     robots_hit = jnp.zeros((), bool)
     for i, j in pairs(n + 1):
         touch = length(robots[i] - robots[j]) < 2 * cfg.body_radius
+        if present is not None:  # i < j, so j > 0 is a follower; i may be the leader
+            touch = touch & present[j - 1] & (present[i - 1] if i > 0 else True)
         robots_hit = robots_hit | touch
         for r in (i, j):
             if r > 0:

@@ -51,15 +51,18 @@ class EnvConfig:
     follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
     # "pd": eq. 4 on the newest message (the paper's); "pd_predict": eq. 4 on the sender's pose dead-reckoned
     # through lost messages (graceful degradation, §17; the same as "pd" while nothing is lost); "cacc": the
-    # leader–predecessor cooperative law (§17): two links per follower, the leader's speed as feed-forward and
-    # a gap law on the predecessor, both dead-reckoned through lost messages
+    # leader–predecessor cooperative law (§17): two links per follower (the leader's, the predecessor's), the
+    # target's sender's speed as feed-forward and a gap law on the predecessor, dead-reckoned through losses
     follower_law: str = "pd"
-    cacc_k_ff: float = 1.0  # "cacc": gain on the leader's estimated speed added to eq. 4's v (1: all of it)
+    cacc_k_ff: float = 1.0  # "cacc": gain on the target's sender's estimated speed added to eq. 4's v
     cacc_k_gap: float = 1.0  # "cacc": 1/s, the gap law's speed cap v_pred + k_gap·(gap − cacc_min_gap)
     cacc_min_gap: float = 0.7  # "cacc": m, the centre distance to the predecessor the gap law closes to
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
     bursts: bool = False  # compile the Gilbert–Elliott loss chain (§17): EnvParams.burst_length then applies
+    # compile a per-episode platoon size (§17): EnvParams.platoon_size of the N followers take part, the rest
+    # are absent (never collide, need not get out, unseen)
+    variable_platoon: bool = False
     velocity_obs: bool = False  # + 2 per frame: the leader's executed (v, ω) as odometry measures it (§18)
     faults: flt.FaultConfig = dataclasses.field(default_factory=flt.FaultConfig)  # world.md §16; off by default
     dynamics: dyn.DynamicsConfig = dataclasses.field(default_factory=dyn.DynamicsConfig)  # world.md §18; off
@@ -120,6 +123,7 @@ class EnvConfig:
         need("follower_obs", self.follower_obs in FOLLOWER_OBS, f"one of {sorted(FOLLOWER_OBS)}")
         need("velocity_obs", isinstance(self.velocity_obs, bool), "a bool")
         need("bursts", isinstance(self.bursts, bool), "a bool")
+        need("variable_platoon", isinstance(self.variable_platoon, bool), "a bool")
         if not isinstance(self.reward, RewardConfig):
             raise ValueError(f"EnvConfig.reward must be a RewardConfig, got {type(self.reward).__name__}")
         self.reward.validate()

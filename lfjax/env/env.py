@@ -109,7 +109,7 @@ class Links(NamedTuple):
     prev: jax.Array | None  # [M, 3] the message before the newest ("pd_predict", "cacc")
     prev_step: jax.Array | None  # [M]
     estimate: jax.Array | None  # [M, 3] the sender poses the targets come from ("pd_predict", "cacc")
-    feed: tuple | None  # "cacc": the leader's speed [N], each predecessor's pose [N, 3] and speed [N]
+    feed: tuple | None  # "cacc": the reference sender's speed [N], each predecessor's pose [N, 3] and speed [N]
 
 
 class Motion(NamedTuple):
@@ -159,7 +159,8 @@ class LeaderFollowerEnv:
         n, m, length_ = cfg.num_followers, chain.num_links(cfg), cfg.tau_delay + 1
         params = geo.as_arrays(params)
         leader = jnp.stack([params.start_x, params.start_y, wrap_angle(params.start_theta)])
-        follower = chain.start_chain(cfg, leader)  # [N, 3]
+        present = chain.present(cfg, params.platoon_size)  # [N] bool, or None: every follower
+        follower = chain.start_chain(cfg, leader, present)  # [N, 3]
         sent = chain.senders(cfg, leader, follower)  # [M, 3]
         buffer, head = jax.vmap(fol.init_delay_buffer, in_axes=(0, None))(sent, cfg.tau_delay)
         trail = chain.start_trail(cfg, leader, follower)
@@ -167,11 +168,12 @@ class LeaderFollowerEnv:
         segments = geo.wall_segments(params)
         ranges = self._scan(leader, segments)
         f_clear = jax.vmap(clearance, in_axes=(0, None))(follower[:, :2], segments)  # [N]
+        seen, seen_clear = chain.seen(follower, f_clear, present)
         false = jnp.zeros((), bool)
         target, d_geo = prg.target_and_dgeo(cfg, leader[:2], params, false, false)
         prev_action = jnp.zeros((2,), jnp.float32)
         faults, obs_ranges = self._start_faults(key, leader, segments, params.faults, ranges)
-        obs = observe(cfg, leader, follower, target, obs_ranges, prev_action, false, false, f_clear, prev_action)
+        obs = observe(cfg, leader, seen, target, obs_ranges, prev_action, false, false, seen_clear, prev_action)
         velocity = history = robot_dynamics = None
         if cfg.dynamics.enabled:  # fold_in(key, 3): its own stream beside the sampler's and the faults'
             robot_dynamics = dyn.sample(jax.random.fold_in(key, 3), cfg.dynamics, n + 1)
@@ -227,34 +229,51 @@ class LeaderFollowerEnv:
         motion = self._move(state, cmd, links)
         segments = geo.wall_segments(params)
         ranges = self._scan(motion.leader, segments)  # [num_beams], the truth
+        present = chain.present(cfg, params.platoon_size)  # [N] bool, or None: every follower
         contacts = detect(cfg, segments, params.d_coll, ranges, state.leader, motion.leader, state.follower,
-                          motion.follower)
-        progress = prg.advance(cfg, params, state.gap_passed, state.door_passed, motion.leader, motion.follower)
+                          motion.follower, present)
+        progress = prg.advance(cfg, params, state.gap_passed, state.door_passed, motion.leader, motion.follower,
+                               present)
         t = state.step_count + 1
         ending = resolve(t >= cfg.max_steps, progress.reached, contacts)
-        terms = self._reward(state, cmd, motion, progress, contacts, ending)
-        obs = self._observe(state, cmd, motion, progress, contacts, segments, ranges)
+        terms = self._reward(state, cmd, motion, progress, contacts, ending, present)
+        obs = self._observe(state, cmd, motion, progress, contacts, segments, ranges, present)
         gap_to_target = links.targets - motion.follower[:, :2]  # [N, 2]
+        spacing = jnp.sqrt(gap_to_target[:, 0] ** 2 + gap_to_target[:, 1] ** 2)
+        spacing = spacing if present is None else jnp.where(present, spacing, 0.0)
         info = {k: terms[k].astype(jnp.float32) for k in REWARD_TERMS}
         info.update(outcome=ending.outcome, lidar_min=contacts.lidar_min,
                     follower_clearance=contacts.follower_clear[0], goal_distance=progress.goal_distance,
                     follower_clearances=contacts.follower_clear,
-                    spacing_error=jnp.sqrt(gap_to_target[:, 0] ** 2 + gap_to_target[:, 1] ** 2),
+                    spacing_error=spacing,
                     follower_collided=contacts.follower_collided,
                     collided_follower=first_true(contacts.follower_collided))
         return EnvState(
-            leader=motion.leader, follower=motion.follower, delay_buffer=links.buffer, delay_head=links.head,
-            follower_errors=motion.errors, prev_action=jnp.stack([cmd.v, cmd.omega]),
+            **self._moved(links, motion), prev_action=jnp.stack([cmd.v, cmd.omega]),
             gap_passed=progress.gap_passed, door_passed=progress.door_passed, d_geo=progress.d_geo,
             step_count=t, faults=state.faults, commands=cmd.commands, drift=cmd.drift, obs=obs,
             reward=total_reward(terms), terminated=ending.terminated, truncated=ending.truncated, info=info,
-            delay_arrival=links.arrival, received=links.received, received_step=links.received_step,
-            trail=links.trail,
             leader_arrived=state.leader_arrived | (progress.at_goal & (cfg.success_mode == "platoon")),
-            velocity=motion.velocity, command_history=motion.history, robot_dynamics=state.robot_dynamics,
-            link_bad=links.link_bad, received_prev=links.prev, received_prev_step=links.prev_step,
-            link_estimate=links.estimate,
+            robot_dynamics=state.robot_dynamics,
         )
+
+    @staticmethod
+    def _moved(links: Links, motion: Motion) -> dict:
+        """The state fields a step's links and motion set."""
+        return dict(leader=motion.leader, follower=motion.follower, follower_errors=motion.errors,
+                    velocity=motion.velocity, command_history=motion.history, delay_buffer=links.buffer,
+                    delay_head=links.head, delay_arrival=links.arrival, received=links.received,
+                    received_step=links.received_step, trail=links.trail, link_bad=links.link_bad,
+                    received_prev=links.prev, received_prev_step=links.prev_step, link_estimate=links.estimate)
+
+    def drive(self, key: jax.Array, state: EnvState, v: jax.Array, omega: jax.Array, params: geo.EnvParams
+              ) -> EnvState:
+        """Move the platoon one dt with the leader's (v, ω) given directly and nothing else: no walls, sensing,
+        score or ending (open ground, for string-stability experiments: `lfjax.string_stability`)."""
+        params = geo.as_arrays(params)
+        cmd = Command(v, omega, v, omega, state.commands, state.drift, None)
+        links = self._links(key, state, params)
+        return state.replace(**self._moved(links, self._move(state, cmd, links)), step_count=state.step_count + 1)
 
     def _leader_command(self, key: jax.Array, state: EnvState, action: jax.Array) -> Command:
         """The action's (v, ω) (the autopilot's once a platoon's leader is at the goal) and what the wheels
@@ -296,10 +315,10 @@ class LeaderFollowerEnv:
             estimate = senders = fol.dead_reckon(received, received_step, prev, prev_step, state.step_count + 1,
                                                  params.delay_max, cfg.dt)
         feed = None
-        if cfg.follower_law == "cacc":  # the leader's speed (rows < N) and each predecessor's pose and speed
+        if cfg.follower_law == "cacc":  # the reference sender's speed, each predecessor's pose and speed
             v, _ = fol.sender_velocity(received, received_step, prev, prev_step, cfg.dt)  # [2N]
             n = cfg.num_followers
-            feed = (v[:n], estimate[n:], v[n:])
+            feed = (chain.reference(cfg, v), estimate[n:], v[n:])
         return Links(buffer, head, arrival, received, received_step, trail,
                      chain.targets(cfg, chain.reference(cfg, senders), trail), link_bad, prev, prev_step, estimate,
                      feed)
@@ -327,19 +346,21 @@ class LeaderFollowerEnv:
         return Motion(poses[0], poses[1:], errors, velocity, history)
 
     def _reward(self, state: EnvState, cmd: Command, motion: Motion, progress: prg.Progress, contacts: Contacts,
-                ending: Ending) -> dict[str, jax.Array]:
+                ending: Ending, present: jax.Array | None) -> dict[str, jax.Array]:
         """The reward terms (world.md §8) of this step's transition."""
         cfg = self.config
         leader = motion.leader
         # cos ψ = cos(atan2(rel) − θ) = (rel · heading) / |rel|; at |rel| = 0, atan2 gives 0, so cos(−θ).
         c_th = jnp.cos(leader[2])
+        chain_clear = contacts.follower_clear  # r_safety watches the whole chain (the followers present)
+        chain_clear = chain_clear if present is None else jnp.where(present, chain_clear, jnp.inf)
         ahead, _, dist = in_leader_frame(c_th, jnp.sin(leader[2]), progress.target - leader[:2])
         terms = reward_terms(
             cfg.reward, state.d_geo, progress.d_geo, ratio(ahead, dist, c_th), cmd.v, cmd.omega,
             state.prev_action[1],
             (progress.gap_passed & ~state.gap_passed).astype(jnp.float32),
             (progress.door_passed & ~state.door_passed).astype(jnp.float32),
-            contacts.lidar_min, smallest(contacts.follower_clear),  # r_safety watches the whole chain
+            contacts.lidar_min, smallest(chain_clear),
             ending.success.astype(jnp.float32), ending.collision.astype(jnp.float32),
         )
         if cfg.success_mode == "platoon":  # on autopilot the leader's own terms no longer apply
@@ -348,7 +369,7 @@ class LeaderFollowerEnv:
         return terms
 
     def _observe(self, state: EnvState, cmd: Command, motion: Motion, progress: prg.Progress, contacts: Contacts,
-                 segments: jax.Array, ranges: jax.Array) -> jax.Array:
+                 segments: jax.Array, ranges: jax.Array, present: jax.Array | None) -> jax.Array:
         """What the policy sees next: the truth, or the drifted pose and the faulty scan with faults."""
         cfg = self.config
         obs_pose, obs_ranges = motion.leader, ranges
@@ -356,5 +377,6 @@ class LeaderFollowerEnv:
             obs_pose = motion.leader + cmd.drift
             obs_ranges = self._observed_scan(cmd.k_scan, motion.leader, segments, state.faults)
         measured = motion.velocity[0] if cfg.dynamics.enabled else jnp.stack([cmd.v_exec, cmd.omega_exec])
-        return observe(cfg, obs_pose, motion.follower, progress.target, obs_ranges, jnp.stack([cmd.v, cmd.omega]),
-                       progress.gap_passed, progress.door_passed, contacts.follower_clear, measured)
+        seen, seen_clear = chain.seen(motion.follower, contacts.follower_clear, present)
+        return observe(cfg, obs_pose, seen, progress.target, obs_ranges, jnp.stack([cmd.v, cmd.omega]),
+                       progress.gap_passed, progress.door_passed, seen_clear, measured)

@@ -198,17 +198,18 @@ def point_along_path(points: jax.Array, s: jax.Array | float) -> jax.Array:
     return jnp.where(s <= 0, points[0], jnp.sum(jnp.where(pick[:, None], cand, 0.0), 0))
 
 
-def cacc_command(errors: jax.Array, prev_errors: jax.Array, follower_pose: jax.Array, leader_speed: jax.Array,
+def cacc_command(errors: jax.Array, prev_errors: jax.Array, follower_pose: jax.Array, reference_speed: jax.Array,
                  predecessor: jax.Array, predecessor_speed: jax.Array, dt: float, k_vp: float, k_vd: float,
                  k_wp: float, k_wd: float, v_max: float, omega_max: float, k_ff: float, k_gap: float,
                  min_gap: float) -> tuple[jax.Array, jax.Array]:
     """The leader–predecessor cooperative law (world.md §17) for one follower: eq. 4 towards its target with
-    the leader's estimated speed as feed-forward, v = k_vp·e_x + k_vd·ė_x + k_ff·v_L·max(cos e_θ, 0), capped
+    the estimated speed v_r of the robot the target comes from (the leader, or the predecessor under the
+    `predecessor` topology) as feed-forward, v = k_vp·e_x + k_vd·ė_x + k_ff·v_r·max(cos e_θ, 0), capped
     by a gap law on the predecessor's estimated pose [3] and speed while it is ahead,
     v ≤ v_pred + k_gap·(‖p_pred − p‖ − min_gap); v ∈ [0, v_max], ω is eq. 4's. errors, prev_errors: [3]."""
     _, omega = pd_command(errors, prev_errors, dt, k_vp, k_vd, k_wp, k_wd, v_max, omega_max)
     de_x = (errors[0] - prev_errors[0]) / dt
-    v = k_vp * errors[0] + k_vd * de_x + k_ff * leader_speed * jnp.maximum(jnp.cos(errors[2]), 0.0)
+    v = k_vp * errors[0] + k_vd * de_x + k_ff * reference_speed * jnp.maximum(jnp.cos(errors[2]), 0.0)
     ahead = point_errors(follower_pose, predecessor[:2])  # the predecessor in the follower frame
     gap = jnp.sqrt(ahead[0] * ahead[0] + ahead[1] * ahead[1])
     cap = jnp.where(ahead[0] > 0, jnp.maximum(predecessor_speed, 0.0) + k_gap * (gap - min_gap), v_max)

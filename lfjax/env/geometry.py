@@ -52,10 +52,13 @@ class EnvParams:
     # With EnvConfig.bursts, losses come in runs (a Gilbert–Elliott chain per link, world.md §17) of this mean
     # length in messages, at the same loss rate `packet_loss`; 0: every message is lost independently.
     burst_length: jax.Array | float = 0.0
+    # With EnvConfig.variable_platoon, this episode's followers (int32, the first k of the N in the state; world.md
+    # §17); 0: all N.
+    platoon_size: jax.Array | int = 0
     faults: FaultParams = struct.field(default_factory=FaultParams)  # sensor/actuation faults (world.md §16)
 
 
-INT_FIELDS = ("delay_min", "delay_max")  # EnvParams leaves that stay int32 (everything else is float32)
+INT_FIELDS = ("delay_min", "delay_max", "platoon_size")  # EnvParams leaves that stay int32 (everything else is float32)
 
 
 def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, hi_open: bool = True) -> None:
@@ -103,6 +106,9 @@ def validate_params(params: EnvParams, max_range: float = 3.0, tau_delay: int = 
             _check(name, p[name], lo, float(tau_delay), lo_open=False, hi_open=False)
         _check("packet_loss", p["packet_loss"], 0.0, 1.0, lo_open=False, hi_open=False)
         _check_burst(p["burst_length"], p["packet_loss"])
+        if p["platoon_size"] != round(p["platoon_size"]):
+            raise ValueError(f"EnvParams.platoon_size must be an int, got {p['platoon_size']!r}")
+        _check("platoon_size", p["platoon_size"], 0.0, 8.0, lo_open=False, hi_open=False)
     return params
 
 
@@ -117,6 +123,7 @@ def fixed_geometry(
     delay_max: int = 4,
     packet_loss: float = 0.0,
     burst_length: float = 0.0,
+    platoon_size: int = 0,
 ) -> EnvParams:
     """A validated fixed geometry with the world.md §2 start pose (2.0, 1.7, π/2) and the given channel."""
     params = EnvParams(
@@ -130,6 +137,7 @@ def fixed_geometry(
         delay_max=int(delay_max),
         packet_loss=float(packet_loss),
         burst_length=float(burst_length),
+        platoon_size=int(platoon_size),
     )
     return validate_params(params, tau_delay=max(4, int(delay_max)))
 
@@ -236,31 +244,40 @@ CHANNEL_SAMPLE_STREAM = 0x43484E4C  # folded into an episode's key for its chann
 class ChannelDistribution:
     """Per-episode channel ranges (world.md §17), each an inclusive (lo, hi) pair: delay_min uniform over the
     ints of `delay_min`, delay_max = max(delay_min, a uniform int of `delay_max`), packet_loss uniform in
-    `packet_loss`, the mean burst length uniform in `burst_length` ((0, 0): independent losses)."""
+    `packet_loss`, the mean burst length uniform in `burst_length` ((0, 0): independent losses), the platoon
+    size uniform over the ints of `platoon_size` ((0, 0): all the followers)."""
 
     delay_min: jax.Array  # [2] int32
     delay_max: jax.Array  # [2] int32
     packet_loss: jax.Array  # [2] float32
     burst_length: jax.Array = struct.field(default_factory=lambda: jnp.zeros((2,), jnp.float32))  # [2] float32
+    platoon_size: jax.Array = struct.field(default_factory=lambda: jnp.zeros((2,), jnp.int32))  # [2] int32
 
     @classmethod
     def make(cls, delay_min: tuple[int, int] = (4, 4), delay_max: tuple[int, int] = (4, 4),
              packet_loss: tuple[float, float] = (0.0, 0.0), tau_delay: int = 4,
-             burst_length: tuple[float, float] = (0.0, 0.0)) -> ChannelDistribution:
+             burst_length: tuple[float, float] = (0.0, 0.0), platoon_size: tuple[int, int] = (0, 0)
+             ) -> ChannelDistribution:
         """Validated ranges (every delay within [0, tau_delay], loss within [0, 1], lo ≤ hi; a burst length
-        range (0, 0) or within [1, 100] and long enough for the highest loss rate)."""
+        range (0, 0) or within [1, 100] and long enough for the highest loss rate; a platoon size range (0, 0)
+        or of ints within [1, 8])."""
         for name, pair, hi in (("delay_min", delay_min, tau_delay), ("delay_max", delay_max, tau_delay),
                                ("packet_loss", packet_loss, 1.0), ("burst_length", burst_length, 100.0)):
             lo_v, hi_v = pair
             if not (0 <= lo_v <= hi_v <= hi):
                 raise ValueError(f"ChannelDistribution.{name} must be (lo, hi) with 0 <= lo <= hi <= {hi:g}, got {pair!r}")
+        if tuple(platoon_size) != (0, 0) and not (all(isinstance(k, int) for k in platoon_size)
+                                                  and 1 <= platoon_size[0] <= platoon_size[1] <= 8):
+            raise ValueError(f"ChannelDistribution.platoon_size must be (0, 0) or (lo, hi) ints with 1 <= lo <= hi <= 8,"
+                             f" got {tuple(platoon_size)!r}")
         if tuple(burst_length) != (0, 0):
             try:
                 _check_burst(float(burst_length[0]), float(packet_loss[1]))
             except ValueError as err:
                 raise ValueError(f"ChannelDistribution.burst_length {tuple(burst_length)!r}: {err}") from None
         return cls(jnp.asarray(delay_min, jnp.int32), jnp.asarray(delay_max, jnp.int32),
-                   jnp.asarray(packet_loss, jnp.float32), jnp.asarray(burst_length, jnp.float32))
+                   jnp.asarray(packet_loss, jnp.float32), jnp.asarray(burst_length, jnp.float32),
+                   jnp.asarray(platoon_size, jnp.int32))
 
     def apply(self, key: jax.Array, params: EnvParams) -> EnvParams:
         """`params` with this episode's channel drawn from `key`."""
@@ -271,7 +288,10 @@ class ChannelDistribution:
         # its own stream: the draws above stay what they were before bursts existed
         k4 = jax.random.fold_in(key, CHANNEL_SAMPLE_STREAM + 1)
         burst = jax.random.uniform(k4, (), jnp.float32, self.burst_length[0], self.burst_length[1])
-        return params.replace(delay_min=d_min, delay_max=d_max, packet_loss=loss, burst_length=burst)
+        k5 = jax.random.fold_in(key, CHANNEL_SAMPLE_STREAM + 2)  # its own stream too
+        size = jax.random.randint(k5, (), self.platoon_size[0], self.platoon_size[1] + 1, jnp.int32)
+        return params.replace(delay_min=d_min, delay_max=d_max, packet_loss=loss, burst_length=burst,
+                              platoon_size=size)
 
 
 @struct.dataclass

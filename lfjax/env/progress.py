@@ -40,8 +40,9 @@ def target_and_dgeo(
 
 
 def advance(cfg: EnvConfig, params: geo.EnvParams, gap_passed: jax.Array, door_passed: jax.Array,
-            leader: jax.Array, followers: jax.Array) -> Progress:
-    """The milestones after a step to leader [3], followers [N, 3] (a milestone once passed stays passed)."""
+            leader: jax.Array, followers: jax.Array, present: jax.Array | None = None) -> Progress:
+    """The milestones after a step to leader [3], followers [N, 3] (a milestone once passed stays passed);
+    in platoon mode a follower not `present` [N] (a per-episode platoon size) need not get out."""
     gap_passed = gap_passed | (leader[1] > params.wall_y)
     door_passed = door_passed | (leader[0] > geo.WORLD_SIZE)
     target, d_geo = target_and_dgeo(cfg, leader[:2], params, gap_passed, door_passed)
@@ -50,7 +51,8 @@ def advance(cfg: EnvConfig, params: geo.EnvParams, gap_passed: jax.Array, door_p
     if cfg.success_mode == "platoon":  # success once every robot is beyond the door line
         reached = leader[0] > geo.WORLD_SIZE
         for k in range(cfg.num_followers):
-            reached = reached & (followers[k, 0] > geo.WORLD_SIZE)
+            out = followers[k, 0] > geo.WORLD_SIZE
+            reached = reached & (out if present is None else out | ~present[k])
     else:
         reached = at_goal
     return Progress(gap_passed, door_passed, target, d_geo, goal_distance, at_goal, reached)
