@@ -82,7 +82,8 @@ def spacing_amplitudes(cfg: EnvConfig, frequencies: np.ndarray, excitation: Exci
     return amplitudes(spacing, frequencies, start, cfg.dt)
 
 
-FLOOR = 1e-3  # m: a spacing amplitude below this is nothing to amplify (float32 noise on a 0.9 m spacing)
+# m: a spacing-error amplitude below 1 cm is nothing to amplify (far below the 0.5 m between bodies at d_des)
+FLOOR = 0.01
 
 
 def link_gains(amp: np.ndarray, floor: float = FLOOR) -> np.ndarray:
@@ -90,3 +91,9 @@ def link_gains(amp: np.ndarray, floor: float = FLOOR) -> np.ndarray:
     it to compare with); an error below `floor` counts as `floor`, so a link that passes no error on reads 0
     to 1 rather than noise over noise."""
     return np.maximum(amp[:, 1:], floor) / np.maximum(amp[:, :-1], floor) * (amp[:, 1:] >= floor)
+
+
+def tail_ratio(amp: np.ndarray) -> float:
+    """The largest error amplitude of any follower over follower 1's, over every frequency: ≤ 1 when no
+    follower swings more than the first (the platoon-wide bound, whatever the path between them)."""
+    return float(amp.max(0)[1:].max() / max(amp.max(0)[0], 1e-12)) if amp.shape[1] > 1 else 0.0

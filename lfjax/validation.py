@@ -75,9 +75,16 @@ def validate(cfg: TrainConfig) -> None:
     if cfg.algorithm not in REGISTRY:
         _fail("algorithm", f"one of {sorted(REGISTRY)}", cfg.algorithm)
     _validate_pqn(cfg)
-    if not isinstance(cfg.channel.randomise, bool):
-        _fail("channel.randomise", "a bool", cfg.channel.randomise)
+    _validate_channel(cfg)
+    for name in ("name", "label", "group"):
+        if not isinstance(getattr(cfg.run, name), str):
+            _fail(f"run.{name}", "a str", getattr(cfg.run, name))
+
+
+def _validate_channel(cfg: TrainConfig) -> None:
     c = cfg.channel
+    if not isinstance(c.randomise, bool):
+        _fail("channel.randomise", "a bool", c.randomise)
     try:  # the ranges are checked even when off, so a config never carries an invalid one
         ChannelDistribution.make(tuple(c.delay_min), tuple(c.delay_max), tuple(c.packet_loss), cfg.env.tau_delay,
                                  tuple(c.burst_length), tuple(c.platoon_size))
@@ -89,9 +96,6 @@ def validate(cfg: TrainConfig) -> None:
     if tuple(c.platoon_size) != (0, 0) and not (cfg.env.variable_platoon and c.platoon_size[1] <= cfg.env.num_followers):
         _fail("channel.platoon_size", f"(0, 0) unless env.variable_platoon is true, and within [1, env.num_followers = "
               f"{cfg.env.num_followers}]", c.platoon_size)
-    for name in ("name", "label", "group"):
-        if not isinstance(getattr(cfg.run, name), str):
-            _fail(f"run.{name}", "a str", getattr(cfg.run, name))
 
 
 def _validate_pqn(cfg: TrainConfig) -> None:

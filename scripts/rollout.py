@@ -1,10 +1,15 @@
 #!/usr/bin/env python
-"""Animate one episode of the privileged waypoint controller as a GIF.
+"""Animate one episode of the privileged waypoint controller (or a trained leader: --policy) as a GIF.
 
     python scripts/rollout.py                                   # Hard geometry → docs/figures/waypoint_hard.gif
     python scripts/rollout.py --geometry generalization --seed 4 --out runs/gen.gif
     python scripts/rollout.py --followers 8 --topology leader --success-mode platoon --follower-law pd_predict \
         --packet-loss 0.3 --burst-length 5 --out docs/figures/platoon8_bursts.gif   # 8 robots, bursty loss
+    python scripts/rollout.py --policy results/runs/platoon8/seed0 --followers 8 --packet-loss 0.3 \
+        --burst-length 5 --out docs/figures/platoon8_trained.gif   # the trained leader, its own platoon settings
+
+A --policy's own env config is the base: --followers, --topology, --success-mode and --follower-law change it
+only when given (the waypoint controller's base is the default world).
 
 The geometry is drawn the way the evaluator draws it (`lfjax.evaluate.episode_distribution`): a named fixed
 geometry with the world.md §12 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for
@@ -15,6 +20,7 @@ time limit; every `--every`-th step becomes a frame (leader, follower, virtual t
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -36,10 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fps", type=float, default=10.0)
     ap.add_argument("--dpi", type=int, default=80)
     ap.add_argument("--hold", type=float, default=1.5, help="seconds to hold the last frame")
-    ap.add_argument("--followers", type=int, default=1, help="number of followers (world.md §17)")
-    ap.add_argument("--topology", default="predecessor", choices=("predecessor", "leader"))
-    ap.add_argument("--success-mode", default="leader", choices=("leader", "platoon"))
-    ap.add_argument("--follower-law", default="pd", choices=("pd", "pd_predict"), help="world.md §17")
+    ap.add_argument("--policy", default="waypoint", help="waypoint, or a policy.msgpack (or a folder with one)")
+    ap.add_argument("--followers", type=int, default=None, help="number of followers (world.md §17)")
+    ap.add_argument("--topology", default=None, choices=("predecessor", "leader"))
+    ap.add_argument("--success-mode", default=None, choices=("leader", "platoon"))
+    ap.add_argument("--follower-law", default=None, choices=("pd", "pd_predict", "cacc"), help="world.md §17")
     ap.add_argument("--packet-loss", type=float, default=0.0, help="each link's loss rate, in [0, 1)")
     ap.add_argument("--burst-length", type=float, default=0.0,
                     help="mean length of a loss burst in messages (Gilbert–Elliott; 0: independent losses)")
@@ -56,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     from matplotlib.animation import FuncAnimation, PillowWriter
 
+    from lfjax import load_policy
     from lfjax.baselines.waypoint import WaypointController
     from lfjax.env.config import EnvConfig
     from lfjax.env.env import LeaderFollowerEnv
@@ -63,11 +71,15 @@ def main(argv: list[str] | None = None) -> int:
     from lfjax.viz import COLORS, draw_scene, draw_world, make_rollout, param_floats
 
     t0 = time.perf_counter()
-    config = EnvConfig(num_followers=args.followers, follower_topology=args.topology, success_mode=args.success_mode,
-                       follower_law=args.follower_law, bursts=args.burst_length > 0)
+    policy = WaypointController() if args.policy == "waypoint" else load_policy(args.policy)
+    base = getattr(policy, "env_config", None) or EnvConfig()
+    given = {"num_followers": args.followers, "follower_topology": args.topology, "success_mode": args.success_mode,
+             "follower_law": args.follower_law}
+    config = dataclasses.replace(base, **{k: v for k, v in given.items() if v is not None},
+                                 bursts=base.bursts or args.burst_length > 0)
     params = episode_distribution(args.geometry).sample(jax.random.PRNGKey(args.seed))
     params = params.replace(packet_loss=np.float32(args.packet_loss), burst_length=np.float32(args.burst_length))
-    traj = make_rollout(LeaderFollowerEnv(config), WaypointController())(params)
+    traj = make_rollout(LeaderFollowerEnv(config), policy)(params)
     t_sim = time.perf_counter() - t0
     p = param_floats(params)
     print(f"{args.geometry} (seed {args.seed}): gap {p['gap_width']:.2f} at x={p['gap_x']:.2f}, "
@@ -88,8 +100,12 @@ def main(argv: list[str] | None = None) -> int:
     clock = ax.text(0.25, 7.75, "", fontsize=7, va="top", ha="left", family="monospace", zorder=12,
                     bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.8", "alpha": 0.9})
     lossy = f", {args.packet_loss:.0%} loss" + (f" in bursts of {args.burst_length:g}" if args.burst_length else "")
-    platoon = f", {n} followers ({args.topology}{lossy if args.packet_loss else ''})" if n > 1 else " geometry"
-    title = f"Waypoint controller, {args.geometry}{platoon} (seed {args.seed})"
+    law = "" if config.follower_law == "pd" else f", {config.follower_law}"
+    platoon = (f", {n} followers ({config.follower_topology}{law}{lossy if args.packet_loss else ''})" if n > 1
+               else " geometry")
+    who = "Waypoint controller" if args.policy == "waypoint" else "/".join(Path(args.policy).parts[-2:])
+    title = f"{who}, {args.geometry}{platoon} (seed {args.seed})"
+    print(title)
     long = len(title) > 64  # the platoon's channel in the title: a smaller font fits it
     ax.set_title(title.replace("Waypoint controller", "Waypoint") if long else title, fontsize=7 if long else 8)
     fig.tight_layout(pad=0.3)

@@ -56,7 +56,8 @@ def test_the_training_channel_draws_a_platoon_size_per_episode():
 
 
 @pytest.mark.parametrize("over, says", [
-    ({"channel": {"randomise": True, "platoon_size": [1, 3]}}, r"channel.platoon_size must be \(0, 0\) unless env.variable_platoon"),
+    ({"channel": {"randomise": True, "platoon_size": [1, 3]}},
+     r"channel.platoon_size must be \(0, 0\) unless env.variable_platoon"),
     ({"env": {"variable_platoon": True}, "channel": {"platoon_size": [1, 4]}}, r"within \[1, env.num_followers = 3\]"),
     ({"env": {"variable_platoon": True}, "channel": {"platoon_size": [0, 2]}}, r"ChannelDistribution.platoon_size must be"),
 ])

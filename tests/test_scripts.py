@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lfjax.analysis import aggregate, snapshot_aggregate
@@ -256,3 +257,26 @@ def test_pooling_seeds_averages_each_cell_over_a_variants_seeds():
     assert pooled[("pqn (2 seeds)", 3)]["success_rate"] == 0.75
     assert pooled[("pqn (2 seeds)", 3)]["string_gain_max"] == pytest.approx(1.0)
     assert pooled[("pqn (1 seed)", 6)]["string_gain_max"] is None and pooled[("waypoint", 3)] is rows[3]
+
+
+def test_string_stability_script_writes_its_rows_and_refuses_a_bad_platoon(tmp_path):
+    out, png = tmp_path / "ss.json", tmp_path / "ss.png"
+    r = _py("scripts/string_stability.py", "--followers", "3", "--law", "pd", "cacc", "--topology", "leader",
+            "--channel", "0", "0.3:5", "--frequencies", "2", "--lowest", "0.3", "--highest", "1.0", "--warmup-s", "20",
+            "--periods", "1", "--out", str(out), "--figure", str(png))
+    assert r.returncode == 0, r.stderr[-3000:]
+    data = json.loads(out.read_text())
+    assert data["command"].startswith("python scripts/string_stability.py") and data["git_commit"] and data["cpu"]
+    assert [(x["follower_law"], x["packet_loss"], x["burst_length"]) for x in data["rows"]] == [
+        ("pd", 0.0, 0.0), ("pd", 0.3, 5.0), ("cacc", 0.0, 0.0), ("cacc", 0.3, 5.0)]
+    assert all(np.asarray(x["gain"]).shape == (2, 2) for x in data["rows"]) and png.stat().st_size > 0
+    bad = _py("scripts/string_stability.py", "--followers", "9", "--out", str(out))
+    assert bad.returncode == 2 and "--followers must be in [1, 8]" in bad.stderr
+
+
+def test_rollout_draws_a_trained_leader_in_its_own_world(tiny_results, tmp_path):
+    gif = tmp_path / "r.gif"
+    r = _py("scripts/rollout.py", "--policy", str(tiny_results / "runs" / "full" / "seed0"), "--followers", "2",
+            "--topology", "leader", "--follower-law", "cacc", "--every", "100", "--out", str(gif))
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert gif.stat().st_size > 0 and "full/seed0, hard, 2 followers (leader, cacc)" in r.stdout + r.stderr
