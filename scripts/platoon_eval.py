@@ -114,7 +114,8 @@ def figure(rows: list[dict], path: Path, geometry: str = "hard") -> None:
     sel = [r for r in rows if r["geometry"] == geometry and r["packet_loss"] == 0.0 and r["success_mode"] == "platoon"]
     for i, pol in enumerate(dict.fromkeys(r["policy"] for r in sel)):
         for topo, style in (("predecessor", "-"), ("leader", "--")):
-            pts = sorted((r["num_followers"], r) for r in sel if r["policy"] == pol and r["topology"] == topo)
+            pts = sorted(((r["num_followers"], r) for r in sel if r["policy"] == pol and r["topology"] == topo),
+                         key=lambda x: x[0])
             if not pts:
                 continue
             ns = [n for n, _ in pts]
@@ -133,6 +134,63 @@ def figure(rows: list[dict], path: Path, geometry: str = "hard") -> None:
     fig.savefig(path, dpi=120)
 
 
+def law_table(rows: list[dict]) -> str:
+    """Markdown, one row per leader (its seeds pooled: the mean) × follower law × N, platoon success mode:
+    platoon success % on each geometry under each channel, then robot–robot collisions % and the largest
+    string gain on the first geometry under the last channel."""
+    rows = [r for r in rows if r["success_mode"] == "platoon"]
+    geos = list(dict.fromkeys(r["geometry"] for r in rows))
+    chans = sorted({channel_of(r) for r in rows})
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        variant, _, seed = r["policy"].rpartition("/")
+        name = variant if variant and seed.startswith("seed") else r["policy"]
+        groups.setdefault((name, _coord(r, "follower_law"), r["num_followers"], r["geometry"], channel_of(r)), []).append(r)
+    mean = lambda rs, k: sum(r[k] for r in rs) / len(rs)  # noqa: E731
+    head = ("| leader (seeds) | law | N | " + " | ".join(f"{g}: {channel_label(c)}" for g in geos for c in chans)
+            + f" | robot–robot collisions %, {geos[0]}, {channel_label(chans[-1])} | string gain max, same |")
+    out = [head, "|" + "---|" * (5 + len(geos) * len(chans))]
+    for name, law, n in dict.fromkeys(k[:3] for k in groups):
+        got = [groups.get((name, law, n, g, c)) for g in geos for c in chans]
+        last = groups.get((name, law, n, geos[0], chans[-1]))
+        gains = [r["string_gain_max"] for r in last or [] if r.get("string_gain_max") is not None]
+        seeds = len(got[0] or [])
+        out.append(f"| {name} ({seeds}) | {law} | {n} | "
+                   + " | ".join("–" if rs is None else f"{100 * mean(rs, 'success_rate'):.1f}" for rs in got)
+                   + " | " + ("–" if last is None else f"{100 * mean(last, 'collision_robots_rate'):.1f}")
+                   + " | " + (f"{sum(gains) / len(gains):.2f}" if gains else "–") + " |")
+    return "\n".join(out) + "\n"
+
+
+def law_figure(rows: list[dict], path: Path) -> None:
+    """Platoon success against N, one panel per geometry, one colour per follower law, one line style per
+    channel; every leader's seeds pooled (the mean)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in rows if r["success_mode"] == "platoon"]
+    geos = list(dict.fromkeys(r["geometry"] for r in rows))
+    laws = list(dict.fromkeys(_coord(r, "follower_law") for r in rows))
+    chans = sorted({channel_of(r) for r in rows})
+    fig, axes = plt.subplots(1, len(geos), figsize=(4.6 * len(geos), 3.6), squeeze=False)
+    for ax, g in zip(axes[0], geos):
+        for i, law in enumerate(laws):
+            for c, style in zip(chans, ("-", "--", ":")):
+                sel = [r for r in rows if r["geometry"] == g and _coord(r, "follower_law") == law and channel_of(r) == c]
+                ns = sorted({r["num_followers"] for r in sel})
+                ys = [100 * sum(r["success_rate"] for r in sel if r["num_followers"] == n)
+                      / len([r for r in sel if r["num_followers"] == n]) for n in ns]
+                ax.plot(ns, ys, style, marker="o", color=f"C{i}", label=f"{law}, {channel_label(c)}")
+        ax.set(xlabel="followers N", ylabel="platoon success, %", title=g, ylim=(-3, 103))
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+
+
 def main(argv: list[str] | None = None) -> int:
     if argv is None:
         argv = sys.argv[1:]
@@ -142,11 +200,17 @@ def main(argv: list[str] | None = None) -> int:
         rp.add_argument("--table", required=True)
         rp.add_argument("--figure", required=True)
         rp.add_argument("--pool-seeds", action="store_true", help="one row per variant: the mean over its seeds")
+        rp.add_argument("--by-law", action="store_true",
+                        help="the table by leader × follower law × N (platoon mode; seeds pooled; `law_table`)")
         ra = rp.parse_args(argv[1:])
         rows = [r for g in ra.grid for r in json.loads(Path(g).read_text())["rows"]]
-        rows = pool_seeds(rows) if ra.pool_seeds else rows
-        Path(ra.table).write_text(table(rows))
-        figure(rows, Path(ra.figure))
+        if ra.by_law:
+            Path(ra.table).write_text(law_table(rows))
+            law_figure(rows, Path(ra.figure))
+        else:
+            rows = pool_seeds(rows) if ra.pool_seeds else rows
+            Path(ra.table).write_text(table(rows))
+            figure(rows, Path(ra.figure))
         print(f"wrote {ra.table} and {ra.figure}")
         return 0
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -27,8 +27,17 @@ def _command(errors, predecessor, leader_speed=0.3, predecessor_speed=0.0, pose=
 def test_far_from_its_predecessor_the_law_is_eq_4_plus_the_leader_s_speed():
     v, omega = _command([0.1, 0.0, 0.0], [5.0, 0.0, 0.0])
     assert np.isclose(v, 0.8 * 0.1 + 0.3) and omega == 0.0
-    v, _ = _command([0.1, 0.0, np.pi / 3], [5.0, 0.0, 0.0])  # the feed-forward counts along the bearing only
-    assert np.isclose(v, 0.8 * 0.1 + 0.3 * 0.5, atol=1e-6)
+    e = [0.5 * np.cos(np.pi / 3), 0.5 * np.sin(np.pi / 3), np.pi / 3]  # 0.5 m away, 60° off
+    v, _ = _command(e, [5.0, 0.0, 0.0], leader_speed=0.1)  # the feed-forward counts along the bearing
+    assert np.isclose(v, 0.8 * 0.25 + 0.1 * 0.5, atol=1e-6)
+
+
+def test_no_faster_than_the_arc_to_the_target_allows():
+    """A target 0.1 m away, 60° off: the arc there has curvature 2·sin 60° / 0.1 m, so at ω_max = 1 rad/s
+    the follower may drive 0.1 / (2·0.866) = 0.058 m/s, however fast eq. 4 and the leader ask."""
+    e = [0.1 * np.cos(np.pi / 3), 0.1 * np.sin(np.pi / 3), np.pi / 3]
+    v, _ = _command(e, [5.0, 0.0, 0.0])
+    assert np.isclose(v, 0.1 / (2 * np.sin(np.pi / 3)), atol=1e-6)
 
 
 def test_the_gap_law_stops_a_follower_behind_a_standing_predecessor():

@@ -280,3 +280,20 @@ def test_rollout_draws_a_trained_leader_in_its_own_world(tiny_results, tmp_path)
             "--topology", "leader", "--follower-law", "cacc", "--every", "100", "--out", str(gif))
     assert r.returncode == 0, r.stderr[-3000:]
     assert gif.stat().st_size > 0 and "full/seed0, hard, 2 followers (leader, cacc)" in r.stdout + r.stderr
+
+
+def test_platoon_eval_renders_the_law_table(tiny_results, tmp_path):
+    out, md, png = tmp_path / "grid.json", tmp_path / "t.md", tmp_path / "f.png"
+    run = tiny_results / "runs" / "full"
+    r = _py("scripts/platoon_eval.py", "--policy", str(run / "seed1"), "--policy", str(run / "seed0"), "--geometry", "hard",
+            "--followers", "2", "--packet-loss", "0.3", "--burst-length", "0", "5", "--topology", "leader",
+            "--success-mode", "platoon", "--follower-law", "pd", "cacc", "--episodes", "3", "--out", str(out))
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = json.loads(out.read_text())["rows"]
+    r = _py("scripts/platoon_eval.py", "render", str(out), "--by-law", "--table", str(md), "--figure", str(png))
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = md.read_text().splitlines()
+    assert len(lines) == 2 + 2 and png.stat().st_size > 0  # header + rule, one leader (2 seeds) × 2 laws
+    cacc = [x for x in rows if x["follower_law"] == "cacc" and x["burst_length"] == 5.0]
+    mean = 100 * sum(x["success_rate"] for x in cacc) / 2
+    assert lines[3].startswith("| full (2) | cacc | 2 | ") and f" | {mean:.1f} | " in lines[3]

@@ -315,7 +315,7 @@ class LeaderFollowerEnv:
             estimate = senders = fol.dead_reckon(received, received_step, prev, prev_step, state.step_count + 1,
                                                  params.delay_max, cfg.dt)
         feed = None
-        if cfg.follower_law == "cacc":  # the reference sender's speed, each predecessor's pose and speed
+        if cfg.follower_law == "cacc":  # the target sender's speed; each predecessor's pose and speed (the gap law)
             v, _ = fol.sender_velocity(received, received_step, prev, prev_step, cfg.dt)  # [2N]
             n = cfg.num_followers
             feed = (chain.reference(cfg, v), estimate[n:], v[n:])

@@ -213,7 +213,10 @@ def cacc_command(errors: jax.Array, prev_errors: jax.Array, follower_pose: jax.A
     ahead = point_errors(follower_pose, predecessor[:2])  # the predecessor in the follower frame
     gap = jnp.sqrt(ahead[0] * ahead[0] + ahead[1] * ahead[1])
     cap = jnp.where(ahead[0] > 0, jnp.maximum(predecessor_speed, 0.0) + k_gap * (gap - min_gap), v_max)
-    v = jnp.clip(v, 0.0, v_max)
+    # no faster than the arc to the target allows at ω_max (curvature 2·sin e_θ / distance): a follower whose
+    # target swings round a corner turns towards it first, rather than swinging wide at the leader's speed
+    dist = jnp.sqrt(errors[0] * errors[0] + errors[1] * errors[1])
+    v = jnp.minimum(jnp.clip(v, 0.0, v_max), omega_max * dist / jnp.maximum(2.0 * jnp.abs(jnp.sin(errors[2])), 1e-6))
     # a capped follower slows along the curve it was on (ω scaled with v), rather than turning tighter
     scale = jnp.where(v > cap, jnp.maximum(cap, 0.0) / jnp.maximum(v, 1e-6), 1.0)
     return v * scale, omega * scale
