@@ -4,7 +4,7 @@ ground at 0.25 + 0.1·sin(ω t) m/s for each ω, and each link's spacing-error a
 JSON row per law × topology × channel (with the command, commit and CPU) and a figure.
 
     python scripts/string_stability.py --out results/platoon/string_stability.json \\
-        --figure results/figures/string_stability.png
+        --figure results/figures/string_stability.png --table results/platoon/string_stability.md
     python scripts/string_stability.py --followers 3 --law pd --topology predecessor --frequencies 3 \\
         --out runs/ss.json
 """
@@ -83,6 +83,22 @@ def figure(rows: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def table(rows: list[dict]) -> str:
+    """Markdown, one row per law × topology: ‖Γ‖∞ (and where it peaks), the worst follower's amplitude over
+    follower 1's and the largest amplitude, per channel."""
+    chans = list(dict.fromkeys((r["packet_loss"], r["burst_length"]) for r in rows))
+    label = lambda c: f"loss {c[0]:g}" + (f" bursts {c[1]:g}" if c[1] else "")  # noqa: E731
+    head = "| law | topology | " + " | ".join(f"{label(c)}: ‖Γ‖∞ / worst ÷ first / largest, m" for c in chans) + " |"
+    out = [head, "|" + "---|" * (2 + len(chans))]
+    cell = {(r["follower_law"], r["topology"], r["packet_loss"], r["burst_length"]): r for r in rows}
+    for law, topo in dict.fromkeys((r["follower_law"], r["topology"]) for r in rows):
+        got = [cell.get((law, topo, *c)) for c in chans]
+        out.append(f"| {law} | {topo} | " + " | ".join(
+            "–" if r is None else f"{r['gain_inf']:.2f} (link {r['peak_link']}, ω {r['peak_frequency']:.2f}) / "
+            f"{r['tail_ratio']:.2f} / {r['largest_error_m']:.3f}" for r in got) + " |")
+    return "\n".join(out) + "\n"
+
+
 def channel(spec: str) -> tuple[float, float]:
     loss, _, burst = spec.partition(":")
     return float(loss), float(burst or 0.0)
@@ -104,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--key", type=int, default=0, help="the env key (the channel's draws)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--figure", default=None)
+    ap.add_argument("--table", default=None, help="also write the rows as a Markdown table here")
     args = ap.parse_args(argv)
     if not 1 <= args.followers <= 8:
         ap.error(f"--followers must be in [1, 8], got {args.followers}")
@@ -125,7 +142,9 @@ def main(argv: list[str] | None = None) -> int:
     path.write_text(json.dumps(record, indent=1) + "\n")
     if args.figure:
         figure(out, Path(args.figure))
-    print(f"wrote {path}" + (f" and {args.figure}" if args.figure else ""))
+    if args.table:
+        Path(args.table).write_text(table(out))
+    print(f"wrote {path}" + "".join(f" and {x}" for x in (args.figure, args.table) if x))
     return 0
 
 

@@ -263,13 +263,15 @@ def test_string_stability_script_writes_its_rows_and_refuses_a_bad_platoon(tmp_p
     out, png = tmp_path / "ss.json", tmp_path / "ss.png"
     r = _py("scripts/string_stability.py", "--followers", "3", "--law", "pd", "cacc", "--topology", "leader",
             "--channel", "0", "0.3:5", "--frequencies", "2", "--lowest", "0.3", "--highest", "1.0", "--warmup-s", "20",
-            "--periods", "1", "--out", str(out), "--figure", str(png))
+            "--periods", "1", "--out", str(out), "--figure", str(png), "--table", str(tmp_path / "ss.md"))
     assert r.returncode == 0, r.stderr[-3000:]
     data = json.loads(out.read_text())
     assert data["command"].startswith("python scripts/string_stability.py") and data["git_commit"] and data["cpu"]
     assert [(x["follower_law"], x["packet_loss"], x["burst_length"]) for x in data["rows"]] == [
         ("pd", 0.0, 0.0), ("pd", 0.3, 5.0), ("cacc", 0.0, 0.0), ("cacc", 0.3, 5.0)]
     assert all(np.asarray(x["gain"]).shape == (2, 2) for x in data["rows"]) and png.stat().st_size > 0
+    lines = (tmp_path / "ss.md").read_text().splitlines()
+    assert len(lines) == 2 + 2 and lines[2].startswith(f"| pd | leader | {data['rows'][0]['gain_inf']:.2f} (link ")
     bad = _py("scripts/string_stability.py", "--followers", "9", "--out", str(out))
     assert bad.returncode == 2 and "--followers must be in [1, 8]" in bad.stderr
 
