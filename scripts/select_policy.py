@@ -29,7 +29,7 @@ from lfjax.evaluate import VALIDATION_KEY, episode_distribution, rollout_episode
 from lfjax.experiment import SNAPSHOT_DIR
 from lfjax.monitor import log_file
 from lfjax.policy import POLICY_FILE, Policy, load_policy
-from lfjax.provenance import git_commit
+from lfjax.provenance import stamp
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = geo.SOLVED_GEOMETRIES
@@ -82,7 +82,7 @@ def main() -> None:
     seed_dirs = sorted(p for p in run.glob("seed*") if p.is_dir())
     if not seed_dirs:
         raise SystemExit(f"--run {run}: no seed<k>/ directories")
-    commit = git_commit()
+    provenance = stamp(f"python scripts/select_policy.py --run {args.run} --out {args.out} --episodes {args.episodes}")
     for seed_dir in seed_dirs:
         sel = select_seed(seed_dir, args.episodes)
         dst = out / seed_dir.name
@@ -94,8 +94,7 @@ def main() -> None:
         record = {k: sel[k] for k in ("selected", "score", "validation")}
         record.update(episodes=args.episodes, validation_key=VALIDATION_KEY, settings=list(SETTINGS),
                       rule="max mean validation success over settings; ties → latest", source=str(seed_dir),
-                      command=f"python scripts/select_policy.py --run {args.run} --out {args.out} "
-                              f"--episodes {args.episodes}", git_commit=commit)
+                      **provenance)
         (dst / "selection.json").write_text(json.dumps(record, indent=1) + "\n")
         v = sel["validation"][sel["selected"]]
         print(f"{seed_dir.name}: {sel['selected']} of {len(sel['files'])} "

@@ -139,6 +139,7 @@ def test_snapshots_and_validation_selection(tiny_results, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     sel = json.loads((out / "seed0" / "selection.json").read_text())
     assert len(sel["validation"]) == len(snaps) + 1 and sel["validation_key"] == VALIDATION_KEY
+    assert sel["command"].startswith("python scripts/select_policy.py") and sel["git_commit"] and sel["cpu"]
     src = run / "seed0" / ("snapshots/" + sel["selected"] if sel["selected"].startswith("ep") else sel["selected"])
     assert (out / "seed0" / "policy.msgpack").read_bytes() == src.read_bytes()
     best = max((v["hard"] + v["generalization"]) / 2 for v in sel["validation"].values())
