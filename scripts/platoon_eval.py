@@ -59,15 +59,19 @@ def channel_label(ch: tuple[float, float]) -> str:
     return f"loss {ch[0]:g}" + (f" in bursts of {ch[1]:g}" if ch[1] else "")
 
 
+def variant_of(r: dict) -> str:
+    """The variant a row's policy belongs to: `<variant>` of `<variant>/seed<k>`, else the policy's name."""
+    variant, _, seed = r["policy"].rpartition("/")
+    return variant if variant and seed.startswith("seed") else r["policy"]
+
+
 def pool_seeds(rows: list[dict]) -> list[dict]:
     """Rows of the seeds of one variant (policies named `<variant>/seed<k>`) pooled into one row per cell,
     policy `<variant> (<n> seeds)`: the mean success rate and the mean largest string gain over the seeds;
     other policies pass through unchanged."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
-        variant, _, seed = r["policy"].rpartition("/")
-        name = variant if variant and seed.startswith("seed") else r["policy"]
-        groups.setdefault((name, *(_coord(r, k) for k in CELL)), []).append(r)
+        groups.setdefault((variant_of(r), *(_coord(r, k) for k in CELL)), []).append(r)
     out = []
     for (name, *_), rs in groups.items():
         if len(rs) == 1 and rs[0]["policy"] == name:
@@ -110,6 +114,8 @@ def figure(rows: list[dict], path: Path, geometry: str = "hard") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from lfjax.viz import save_figure
+
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.4))
     sel = [r for r in rows if r["geometry"] == geometry and r["packet_loss"] == 0.0 and r["success_mode"] == "platoon"]
     for i, pol in enumerate(dict.fromkeys(r["policy"] for r in sel)):
@@ -127,11 +133,7 @@ def figure(rows: list[dict], path: Path, geometry: str = "hard") -> None:
     b.axhline(1.0, color="0.5", lw=0.8)
     b.set(xlabel="followers N", ylabel="max string gain ‖e_i‖/‖e_{i−1}‖", title="≤ 1: string-stable")
     a.legend(fontsize=6)
-    for ax in (a, b):
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, (a, b))
 
 
 def law_table(rows: list[dict]) -> str:
@@ -143,9 +145,8 @@ def law_table(rows: list[dict]) -> str:
     chans = sorted({channel_of(r) for r in rows})
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
-        variant, _, seed = r["policy"].rpartition("/")
-        name = variant if variant and seed.startswith("seed") else r["policy"]
-        groups.setdefault((name, _coord(r, "follower_law"), r["num_followers"], r["geometry"], channel_of(r)), []).append(r)
+        groups.setdefault((variant_of(r), _coord(r, "follower_law"), r["num_followers"], r["geometry"], channel_of(r)),
+                          []).append(r)
     mean = lambda rs, k: sum(r[k] for r in rs) / len(rs)  # noqa: E731
     head = ("| leader (seeds) | law | N | " + " | ".join(f"{g}: {channel_label(c)}" for g in geos for c in chans)
             + f" | robot–robot collisions %, {geos[0]}, {channel_label(chans[-1])} | string gain max, same |")
@@ -170,6 +171,8 @@ def law_figure(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from lfjax.viz import save_figure
+
     rows = [r for r in rows if r["success_mode"] == "platoon"]
     geos = list(dict.fromkeys(r["geometry"] for r in rows))
     laws = list(dict.fromkeys(_coord(r, "follower_law") for r in rows))
@@ -184,11 +187,8 @@ def law_figure(rows: list[dict], path: Path) -> None:
                       / len([r for r in sel if r["num_followers"] == n]) for n in ns]
                 ax.plot(ns, ys, style, marker="o", color=f"C{i}", label=f"{law}, {channel_label(c)}")
         ax.set(xlabel="followers N", ylabel="platoon success, %", title=g, ylim=(-3, 103))
-        ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=6)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, axes[0])
 
 
 def main(argv: list[str] | None = None) -> int:

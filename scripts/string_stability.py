@@ -61,6 +61,8 @@ def figure(rows: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
+    from lfjax.viz import save_figure
+
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
     names = list(dict.fromkeys((r["follower_law"], r["topology"]) for r in rows))
     styles = {ch: s for ch, s in zip(dict.fromkeys((r["packet_loss"], r["burst_length"]) for r in rows), ("-", "--", ":"))}
@@ -76,11 +78,7 @@ def figure(rows: list[dict], path: Path) -> None:
           title="≤ 1: string-stable", ylim=(0, None))
     b.set(xlabel="follower i", ylabel="max over ω of |E_i(jω)|, m", title="spacing error along the platoon")
     a.legend(fontsize=6)
-    for ax in (a, b):
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, (a, b))
 
 
 def table(rows: list[dict]) -> str:

@@ -24,6 +24,7 @@ from lfjax.viz.draw import (
     draw_trajectory,
     draw_world,
     param_floats,
+    save_figure,
     setup_axes,
     world_segments,
 )
@@ -33,6 +34,6 @@ from lfjax.viz.trajectory import StepPolicy, Trajectory, action_sequence_policy,
 __all__ = [
     "COLORS", "PHASE_EPISODES", "LidarArtist", "RobotArtist", "Trajectory", "action_sequence_policy", "arrow_polygon",
     "beam_segments", "StepPolicy", "draw_d_coll", "draw_scene", "draw_trajectory", "draw_world",
-    "make_rollout", "param_floats", "phase_params", "phase_title", "plot_phases", "rollout", "setup_axes",
+    "make_rollout", "param_floats", "phase_params", "phase_title", "plot_phases", "rollout", "save_figure", "setup_axes",
     "world_segments",
 ]

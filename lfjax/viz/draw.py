@@ -4,6 +4,8 @@ arrays in, artists out; nothing here is traced)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,6 +42,16 @@ def param_floats(params: geo.EnvParams) -> dict[str, float]:
 def world_segments(params: geo.EnvParams) -> np.ndarray:
     """The wall segments as a numpy array [7, 2, 2] of ((x0, y0), (x1, y1))."""
     return np.asarray(geo.wall_segments(params)).reshape(-1, 2, 2)
+
+
+def save_figure(fig, path: Path, axes: Iterable[Axes] = (), dpi: int = 120) -> None:
+    """Light grids on `axes`, a tight layout, then `fig` written to `path` (its folder made if missing): how the
+    results scripts finish every chart."""
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
 
 
 def setup_axes(ax: Axes, *, margin: float = 0.3, ticks: bool = True) -> None:
