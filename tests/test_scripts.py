@@ -283,6 +283,10 @@ def test_rollout_draws_a_trained_leader_in_its_own_world(tiny_results, tmp_path)
             "--topology", "leader", "--follower-law", "cacc", "--every", "100", "--out", str(gif))
     assert r.returncode == 0, r.stderr[-3000:]
     assert gif.stat().st_size > 0 and "full/seed0, hard, 2 followers (leader, cacc)" in r.stdout + r.stderr
+    waypoint = _py("scripts/rollout.py", "--followers", "2", "--topology", "leader", "--follower-law", "cacc", "--every",
+                   "100", "--out", str(tmp_path / "w.gif"))
+    outcome = [next(ln for ln in x.stdout.splitlines() if ln.startswith("outcome:")) for x in (r, waypoint)]
+    assert outcome[0] != outcome[1]  # the trained leader drove, not the waypoint controller
 
 
 def test_platoon_eval_renders_the_law_table(tiny_results, tmp_path):
@@ -300,3 +304,7 @@ def test_platoon_eval_renders_the_law_table(tiny_results, tmp_path):
     cacc = [x for x in rows if x["follower_law"] == "cacc" and x["burst_length"] == 5.0]
     mean = 100 * sum(x["success_rate"] for x in cacc) / 2
     assert lines[3].startswith("| full (2) | cacc | 2 | ") and f" | {mean:.1f} | " in lines[3]
+    two = [{**rows[0], "policy": f"v/seed{k}", "success_rate": x, "collision_robots_rate": x / 2}
+           for k, x in enumerate((0.2, 0.6))]
+    pooled = _script("platoon_eval").law_table(two).splitlines()[2]  # the seeds' mean, not either seed
+    assert pooled.startswith("| v (2) | ") and " | 40.0 | 20.0 | " in pooled
