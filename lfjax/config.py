@@ -115,6 +115,11 @@ class RunConfig:
     chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
     checkpoint_every: int = 10  # chunks between checkpoints
     snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
+    # chunks between greedy validations of every member on Hard and fresh geometries (lfjax.validator), its
+    # best parameters kept as the policy; 0 = none (the policy: the final parameters)
+    validate_every: int = 0
+    validate_episodes: int = 256  # validation episodes per geometry, on the validation key
+    stop_when_solved: bool = False  # freeze a member once a validation meets the solved standard on both geometries
     success_window: int = 100  # episodes in the running success rate
 
 

@@ -28,11 +28,12 @@ from pathlib import Path
 from typing import Any
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import yaml
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from lfjax import distributed
+from lfjax import distributed, validator
 from lfjax.config import TrainConfig, config_diff, from_dict
 from lfjax.learners import Learner, config_record, make_learner
 from lfjax.monitor import TensorBoardWriter
@@ -156,6 +157,26 @@ def _programs(factory: Callable, config: TrainConfig, num_seeds: int,
     return learner, sharding, init, chunk_fn
 
 
+@dataclasses.dataclass(frozen=True)
+class _Validation:
+    """The run's compiled validation (`lfjax.validator`) over its members."""
+
+    init: Any  # params [M, ...] → ValidationState [M]
+    step: Any  # (state, (params, chunk, progress, member: [M] each)) → (state, stop [M]); the state is donated
+    freeze: Any  # (finished [M], stop [M]) → finished [M]
+
+
+@functools.lru_cache(maxsize=8)
+def _validation_programs(config: TrainConfig, network: Any, num_seeds: int, sharding: NamedSharding) -> _Validation:
+    """The validation programs of `num_seeds` members, built once per process and (config, network, count)."""
+    v = validator.Validator(config, network)
+    lifted = over_seeds(v.step, num_seeds)
+    return _Validation(
+        init=jax.jit(over_seeds(v.init, num_seeds), out_shardings=sharding),
+        step=jax.jit(lambda state, rest: lifted((state, *rest)), donate_argnums=0, out_shardings=(sharding, sharding)),
+        freeze=jax.jit(lambda finished, stop: finished | stop, out_shardings=sharding))
+
+
 def over_seeds(fn, num_seeds: int):
     """`fn` (one seed's pytree → pytree) lifted to a leading [S] seed axis: `vmap` for several seeds, the
     unbatched `fn` between a free squeeze and expand for one (checkpoints and logs keep the [1, ...] axis)."""
@@ -191,10 +212,13 @@ def run_experiment(
     rows = members(seeds, sweep)
     board = TensorBoardWriter(out_dir, [m.folder for m in rows]) if tensorboard and primary else None
     learner, sharding, init, chunk_fn = _programs(make_learner, config, len(rows), tuple(sweep or ()))
+    checks = (_validation_programs(config, learner.network, len(rows), sharding)
+              if config.run.validate_every else None)
     init_args = _init_args(rows, sharding)
 
     mngr = _checkpoint_manager(out_dir)
-    carry, chunk = _start(out_dir, config, rows, learner, init, init_args, sharding, mngr, resume, command, sweep)
+    carry, vstate, chunk = _start(out_dir, config, rows, learner, init, init_args, sharding, mngr, resume, command,
+                                  sweep, checks)
 
     bar = _progress_bar(learner, config, seeds) if progress and primary else None
     t0, last_saved, status = time.time(), chunk, "finished"
@@ -209,13 +233,17 @@ def run_experiment(
             metrics = jax.device_get(distributed.gather(metrics))
             _check_finite(metrics, rows, chunk + 1, last_saved, out_dir)
             carry, chunk = new_carry, chunk + 1
+            if checks is not None and validator.due(config, chunk, bool(np.all(metrics["finished"]))):
+                carry, vstate, val = _validate(checks, learner, carry, vstate, chunk, sharding)
+                metrics = {**metrics, **val}
             if primary:
                 write_logs(out_dir, rows, metrics, chunk, time.time() - t0, board)
             if config.run.snapshot_every and chunk % config.run.snapshot_every == 0:
                 snapshot(out_dir, rows, learner.network, carry, config, metrics)
-            done_all, stop_now = bool(np.all(metrics["finished"])), distributed.any_process(stop.requested)
+            done_all = bool(np.all(metrics["finished"] | metrics.get("val_stop", False)))
+            stop_now = distributed.any_process(stop.requested)
             if chunk % config.run.checkpoint_every == 0 or done_all or stop_now:
-                mngr.save(chunk, args=_save_args(carry))
+                mngr.save(chunk, args=_save_args(carry, vstate))
                 mngr.wait_until_finished()
                 last_saved = chunk
             if bar is not None:
@@ -225,10 +253,27 @@ def run_experiment(
                 break
     _close(bar, board)
     if status == "finished":
-        export(out_dir, rows, learner.network, distributed.gather(carry), config, time.time() - t0, steps_before)
+        export(out_dir, rows, learner, distributed.gather(carry), config, time.time() - t0, steps_before,
+               None if vstate is None else distributed.gather(vstate))
     mngr.close()
     distributed.barrier("lfjax: the run's files written")  # before any process reads them (or exits)
     return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
+
+
+def _validate(checks: _Validation, learner: Learner, carry: Any, vstate: Any, chunk: int, sharding: NamedSharding
+              ) -> tuple[Any, Any, dict]:
+    """Validate every member after `chunk`, keep each one's best, freeze the solved ones (`run.stop_when_solved`)
+    → (carry, validation state, the log's validation fields [M] each)."""
+    progress = getattr(carry, learner.budget_metric)  # [M]
+    n = progress.shape[0]
+    chunks, member = _place(np.full(n, chunk, np.int32), sharding), _place(np.arange(n, dtype=np.int32), sharding)
+    vstate, stop = checks.step(vstate, (carry.train.params, chunks, progress.astype(jnp.int32), member))
+    carry = carry.replace(finished=checks.freeze(carry.finished, stop))
+    got = jax.device_get(distributed.gather({"last": vstate.last_success, "best": vstate.best_success,
+                                             "solved": vstate.solved, "stop": stop}))
+    val = {name: got["last"][:, g] for g, name in enumerate(validator.VALIDATION_FIELDS)}
+    return carry, vstate, {**val, "val_best": np.min(got["best"], axis=1), "val_solved": got["solved"],
+                           "val_stop": got["stop"]}
 
 
 def _close(*opened: Any) -> None:
@@ -240,23 +285,27 @@ def _close(*opened: Any) -> None:
 
 def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Learner, init: Any, init_args: Any,
            sharding: NamedSharding, mngr: Any, resume: bool, command: str | None,
-           sweep: dict | None) -> tuple[Any, int]:
-    """(carry, chunk): restored from the latest checkpoint on a resume (its logs cut back to it, the resume
-    recorded), else fresh from the members' keys (and swept values) with the config and run metadata written."""
+           sweep: dict | None, checks: _Validation | None) -> tuple[Any, Any, int]:
+    """(carry, validation state or None, chunk): restored from the latest checkpoint on a resume (its logs cut
+    back to it, the resume recorded), else fresh from the members' keys (and swept values) with the config and
+    run metadata written."""
     chunk = 0
     if resume:
         abstract = jax.eval_shape(jax.vmap(_member_init(learner, sweep)), init_args)
+        if checks is not None:
+            abstract = {"carry": abstract, "validation": jax.eval_shape(checks.init, abstract.train.params)}
         abstract = jax.tree_util.tree_map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding), abstract)
         chunk = mngr.latest_step()
         try:
             import orbax.checkpoint as ocp
 
-            carry = mngr.restore(chunk, args=ocp.args.StandardRestore(abstract))
+            restored = mngr.restore(chunk, args=ocp.args.StandardRestore(abstract))
         except Exception as err:  # noqa: BLE001
             raise ValueError(f"checkpoint {str(out_dir / CHECKPOINT_DIR / str(chunk))!r} is corrupt or unreadable: "
                              f"{type(err).__name__}: {str(err)[:300]}") from None
+        carry, vstate = (restored, None) if checks is None else (restored["carry"], restored["validation"])
         if not distributed.is_primary():
-            return carry, chunk
+            return carry, vstate, chunk
         truncate_logs(out_dir, rows, chunk)
         # A resume is bit-identical only under the same compiled code on the same kind of CPU: record both.
         meta = json.loads((out_dir / RUN_FILE).read_text())
@@ -265,8 +314,9 @@ def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Lear
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     else:
         carry = init(init_args)
+        vstate = None if checks is None else checks.init(carry.train.params)
         if not distributed.is_primary():
-            return carry, chunk
+            return carry, vstate, chunk
         seeds = sorted({m.seed for m in rows}, key=[m.seed for m in rows].index)
         meta = {"config": config_record(config), "seeds": seeds, **({"sweep": sweep} if sweep else {}),
                 "git_commit": git_commit(), "command": command,
@@ -276,7 +326,7 @@ def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Lear
         (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
     for m in rows:
         (out_dir / m.folder).mkdir(parents=True, exist_ok=True)
-    return carry, chunk
+    return carry, vstate, chunk
 
 
 def _place(host: np.ndarray, sharding: NamedSharding) -> jax.Array:
@@ -340,15 +390,22 @@ def _check_finite(metrics: dict, rows: list[Member], chunk: int, last_saved: int
 def _update_bar(bar: Any, learner: Learner, config: TrainConfig, metrics: dict, chunk_s: float) -> None:
     bar.n = min(int(np.mean(metrics[learner.budget_metric])), learner.budget)
     sps = np.sum(metrics["live_steps"]) * config.num_envs / max(chunk_s, 1e-9)
+    # the validation's lowest-geometry success, the best so far (worst member), and the members solved
+    if "val_best" in metrics:  # kept on the bar between validations
+        bar.lfjax_val = {"val": f"{np.min(metrics['val_best']):.3f}",
+                         "solved": f"{int(np.sum(metrics['val_solved']))}/{len(metrics['val_solved'])}"}
+    val = getattr(bar, "lfjax_val", {})
     bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
-                    success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}")
+                    success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}", **val)
     bar.refresh()
 
 
-def _save_args(carry: Any):
+def _save_args(carry: Any, vstate: Any = None):
+    """The checkpoint: the carry alone (the layout of every run without validation), or with the validation
+    state beside it."""
     import orbax.checkpoint as ocp
 
-    return ocp.args.StandardSave(carry)
+    return ocp.args.StandardSave(carry if vstate is None else {"carry": carry, "validation": vstate})
 
 
 __all__ = ["CONFIG_FILE", "RUN_FILE", "SNAPSHOT_DIR", "RunResult", "TrainingDiverged", "over_seeds", "params_hash", "parse_seeds",

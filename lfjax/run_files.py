@@ -18,13 +18,14 @@ import numpy as np
 
 from lfjax import distributed
 from lfjax.config import TrainConfig
-from lfjax.monitor import LOG_FILE, pack_log, unpack_log
+from lfjax.monitor import LOG_FILE, pack_log, read_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import stamp
 
 RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
 SNAPSHOT_DIR = "snapshots"  # per seed: policy snapshots for validation-based selection
+LAST_POLICY_FILE = "policy_last.msgpack"  # with validation: the final parameters (policy.msgpack: the best)
 
 
 class Member(NamedTuple):
@@ -122,20 +123,32 @@ def meta_command(out_dir: Path) -> str:
     return resumes[-1].get("command") or meta.get("command") or "lfjax.experiment.run_experiment (no command given)"
 
 
-def export(out_dir: Path, rows: list[Member], network: Any, carry: Any, config: TrainConfig,
-           wall_s: float, steps_before: int) -> None:
-    """Write each member's final policy file and a summary (process 0 of several: `carry` is gathered)."""
+def export(out_dir: Path, rows: list[Member], learner: Any, carry: Any, config: TrainConfig,
+           wall_s: float, steps_before: int, vstate: Any = None) -> None:
+    """Write each member's policy file and a summary (process 0 of several: `carry` is gathered). With
+    validation (`vstate`, `lfjax.validator`) the policy is the member's best validated parameters and the final
+    ones go to `policy_last.msgpack`; without, the final parameters."""
+    from lfjax.validator import summary as validation_summary
+
+    network = learner.network
     env_steps = int(np.min(np.asarray(carry.env_steps))) - steps_before
     for i, m in enumerate(rows if distributed.is_primary() else ()):
-        params = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
-        save_policy(out_dir / m.folder / POLICY_FILE, params, network, config.frame_stack, config.env,
-                    extra={"variant": config.run.name, "seed": m.seed, **_swept(m)})
+        final = jax.tree_util.tree_map(lambda x, i=i: x[i], carry.train.params)
+        params = final if vstate is None else jax.tree_util.tree_map(lambda x, i=i: x[i], vstate.best_params)
+        extra = {"variant": config.run.name, "seed": m.seed, **_swept(m)}
+        save_policy(out_dir / m.folder / POLICY_FILE, params, network, config.frame_stack, config.env, extra=extra)
         summary = {
             **stamp(meta_command(out_dir)), "seed": m.seed, **_swept(m), "episodes": int(carry.episodes[i]),
             "env_steps": int(carry.env_steps[i]), "updates": int(carry.train.updates[i]),
-            "params_sha256": params_hash(carry, i),
+            "params_sha256": _tree_hash(params),
             "success_window": float(np.sum(carry.env_state.recent_success[i]) / config.run.success_window),
             "wall_s_this_process": round(wall_s, 1), "env_steps_this_process": env_steps,
         }
+        if vstate is not None:
+            save_policy(out_dir / m.folder / LAST_POLICY_FILE, final, network, config.frame_stack, config.env,
+                        extra={**extra, "last": True})
+            summary["params_sha256_last"] = _tree_hash(final)
+            summary["validation"] = validation_summary(vstate, i, config, learner.budget_metric,
+                                                       read_log(out_dir / m.folder))
         (out_dir / m.folder / "summary.json").write_text(json.dumps(summary, indent=1))
         pack_log(out_dir / m.folder)

@@ -38,6 +38,12 @@ def validate(cfg: TrainConfig) -> None:
     _int("run.checkpoint_every", cfg.run.checkpoint_every, 1)
     _int("run.snapshot_every", cfg.run.snapshot_every, 0)
     _int("run.success_window", cfg.run.success_window, 1)
+    _int("run.validate_every", cfg.run.validate_every, 0)
+    _int("run.validate_episodes", cfg.run.validate_episodes, 1)
+    if not isinstance(cfg.run.stop_when_solved, bool):
+        _fail("run.stop_when_solved", "a bool", cfg.run.stop_when_solved)
+    if cfg.run.stop_when_solved and not cfg.run.validate_every:
+        _fail("run.stop_when_solved", "false while run.validate_every = 0 (it stops on a validation)", True)
     _int("agent.hidden", a.hidden, 1)
     _int("agent.num_layers", a.num_layers, 0)
     _int("agent.head_hidden", a.head_hidden, 1)

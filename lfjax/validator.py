@@ -1,0 +1,150 @@
+"""Validation inside training, for every learner: every `run.validate_every` chunks each member's greedy
+policy plays `run.validate_episodes` episodes on each of the solved geometries (Hard and fresh), on the
+validation key, and the member's best parameters so far are kept (`ValidationState`, checkpointed with the
+carry). `run.stop_when_solved` freezes a member (its carry's `finished`) once a validation meets the solved
+standard on both geometries; the others train on in the same program.
+
+    v = Validator(config, learner.network)        # one member's pure pieces; the host loop lifts them to [M]
+    vstate = v.init(params)                       # best = the initial parameters, success −1
+    vstate, stop = v.step((vstate, params, chunk, progress, member))   # validate, keep the best, stop if solved
+
+The validation episodes are the same at every validation (a fixed validation set: two validations of one
+member differ only by its parameters), drawn from `lfjax.evaluate.VALIDATION_KEY` (never the evaluation key
+or the clean key; `validation_keys`). "Best" is the highest lowest-geometry success, ties broken by the
+higher mean, then by the earlier validation. Every choice is made on device with `jnp.where`, so a kept
+parameter is a bit-exact copy and a resume is bit-identical.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from lfjax.config import TrainConfig
+from lfjax.env.dynamics import DynamicsConfig
+from lfjax.env.faults import FaultConfig
+from lfjax.env.outcome import SUCCESS
+from lfjax.env.world import world_distribution
+from lfjax.evaluate import SOLVED_GEOMETRIES, SOLVED_SUCCESS, VALIDATION_KEY, _compiled_rollout, _Uncompared
+
+VALIDATION_FIELDS = tuple(f"val_{g}" for g in SOLVED_GEOMETRIES)  # the log's per-geometry validation success
+
+
+@struct.dataclass
+class ValidationState:
+    """One member's validation record (every leaf gains a leading [M] member axis in a run)."""
+
+    best_params: Any  # the parameters of the best validation so far (the initial ones before any)
+    best_success: jax.Array  # [G] float32 success per solved geometry at the best; -1 before any validation
+    best_chunk: jax.Array  # [] int32 chunk of the best validation (0: none yet)
+    best_progress: jax.Array  # [] int32 the learner's budget metric (env steps, episodes) at the best
+    last_success: jax.Array  # [G] float32 at the latest validation
+    solved: jax.Array  # [] bool: some validation met the solved standard on every geometry
+    solved_chunk: jax.Array  # [] int32 the first such chunk (0: not solved)
+    solved_progress: jax.Array  # [] int32 the budget metric then
+    count: jax.Array  # [] int32 validations so far
+
+
+def validation_keys(num_geometries: int = len(SOLVED_GEOMETRIES)) -> list[jax.Array]:
+    """The key of each solved geometry's validation episodes (the fold of `VALIDATION_KEY` by its index)."""
+    root = jax.random.PRNGKey(VALIDATION_KEY)
+    return [jax.random.fold_in(root, i) for i in range(num_geometries)]
+
+
+def better(success: jax.Array, best: jax.Array) -> jax.Array:
+    """Whether success [G] beats best [G]: a higher minimum, or the same minimum and a higher mean."""
+    lo, best_lo = jnp.min(success), jnp.min(best)
+    return (lo > best_lo) | ((lo == best_lo) & (jnp.mean(success) > jnp.mean(best)))
+
+
+def record(state: ValidationState, params: Any, success: jax.Array, chunk: jax.Array, progress: jax.Array
+           ) -> ValidationState:
+    """`state` after a validation of `params` with success [G] at `chunk` / `progress` (one member)."""
+    take = better(success, state.best_success)
+    solved_now = jnp.all(success >= SOLVED_SUCCESS)
+    first = solved_now & ~state.solved
+    pick = lambda new, old: jnp.where(take, new, old)  # noqa: E731
+    return ValidationState(
+        best_params=jax.tree_util.tree_map(pick, params, state.best_params),
+        best_success=pick(success, state.best_success), best_chunk=pick(chunk, state.best_chunk),
+        best_progress=pick(progress, state.best_progress), last_success=success,
+        solved=state.solved | solved_now, solved_chunk=jnp.where(first, chunk, state.solved_chunk),
+        solved_progress=jnp.where(first, progress, state.solved_progress), count=state.count + 1)
+
+
+def init_state(params: Any, num_geometries: int = len(SOLVED_GEOMETRIES)) -> ValidationState:
+    """One member's record before any validation: best = `params` (copied), success −1."""
+    zero = jnp.zeros((), jnp.int32)
+    return ValidationState(best_params=jax.tree_util.tree_map(jnp.copy, params),
+                           best_success=-jnp.ones((num_geometries,), jnp.float32), best_chunk=zero,
+                           best_progress=zero, last_success=-jnp.ones((num_geometries,), jnp.float32),
+                           solved=jnp.zeros((), bool), solved_chunk=zero, solved_progress=zero, count=zero)
+
+
+class Validator:
+    """The pure per-member pieces of a run's validation (the host loop lifts them to the [M] member axis and
+    compiles them once, as it does a learner's `init` and `chunk`)."""
+
+    def __init__(self, config: TrainConfig, network: Any):
+        self.config = config
+        env_config = dataclasses.replace(config.env, faults=FaultConfig(), dynamics=DynamicsConfig())  # nominal
+        act = lambda p, obs, state, params, k: jnp.argmax(network.apply(p, obs), -1).astype(jnp.int32)  # noqa: E731
+        self._rollout = _compiled_rollout(("q_network", network), _Uncompared(act), config.frame_stack, env_config,
+                                          config.run.validate_episodes)
+        self._dists = [world_distribution(g) for g in SOLVED_GEOMETRIES]
+        self._keys = [tuple(jax.random.split(k)) for k in validation_keys()]  # (geometry, act) keys, as evaluate
+
+    def init(self, params: Any) -> ValidationState:
+        """One member's record before any validation."""
+        return init_state(params, len(SOLVED_GEOMETRIES))
+
+    def success(self, params: Any, chunk: jax.Array, member: jax.Array) -> jax.Array:
+        """Greedy success [G] of one member's `params` on each solved geometry's validation episodes. `chunk` and
+        `member` (its row in the run) do not enter it: they let a test script a validation history."""
+        del chunk, member
+        rates = []
+        for dist, (k_geo, k_act) in zip(self._dists, self._keys):
+            out = self._rollout(params, dist, k_geo, k_act)
+            rates.append(jnp.mean((out["outcome"] == SUCCESS).astype(jnp.float32)))
+        return jnp.stack(rates)
+
+    def step(self, args: tuple) -> tuple[ValidationState, jax.Array]:
+        """(state, params, chunk [], progress [], member []) of one member → (state after validating `params`,
+        stop []): stop is a member that has met the solved standard, when `run.stop_when_solved`."""
+        state, params, chunk, progress, member = args
+        state = record(state, params, self.success(params, chunk, member), chunk, progress)
+        return state, state.solved & jnp.bool_(self.config.run.stop_when_solved)
+
+
+def due(config: TrainConfig, chunk: int, all_finished: bool) -> bool:
+    """Whether the host loop validates after `chunk`: every `run.validate_every` chunks, and once at the end
+    (the final parameters are always validated)."""
+    every = config.run.validate_every
+    return bool(every) and (chunk % every == 0 or all_finished)
+
+
+def summary(state: ValidationState, i: int, config: TrainConfig, budget_metric: str, log: list[dict]) -> dict:
+    """Member i's validation record for its summary.json; wall times read from its log lines."""
+    import numpy as np
+
+    wall = {r["chunk"]: r.get("wall_s") for r in log}
+    rates = lambda x: {g: float(v) for g, v in zip(SOLVED_GEOMETRIES, np.asarray(x)[i])}  # noqa: E731
+    best_chunk, solved_chunk = int(state.best_chunk[i]), int(state.solved_chunk[i])
+    out = {"every_chunks": config.run.validate_every, "episodes": config.run.validate_episodes,
+           "key": VALIDATION_KEY, "geometries": list(SOLVED_GEOMETRIES), "validations": int(state.count[i]),
+           "best": {"chunk": best_chunk, budget_metric: int(state.best_progress[i]), "wall_s": wall.get(best_chunk),
+                    "success": rates(state.best_success)},
+           "last": {"success": rates(state.last_success)},
+           "solved": None, "stop_when_solved": config.run.stop_when_solved}
+    if bool(state.solved[i]):
+        out["solved"] = {"chunk": solved_chunk, budget_metric: int(state.solved_progress[i]),
+                         "wall_s": wall.get(solved_chunk)}
+    return out
+
+
+__all__ = ["VALIDATION_FIELDS", "ValidationState", "Validator", "better", "due", "init_state", "record", "summary",
+           "validation_keys"]
