@@ -119,6 +119,8 @@ class RunConfig:
     # best parameters kept as the policy; 0 = none (the policy: the final parameters)
     validate_every: int = 0
     validate_episodes: int = 256  # validation episodes per geometry, on the validation key
+    # validate only once some member's running training success (success_window episodes) reaches this (0: always)
+    validate_min_success: float = 0.0
     stop_when_solved: bool = False  # freeze a member once a validation meets the solved standard on both geometries
     success_window: int = 100  # episodes in the running success rate
 

@@ -4,7 +4,8 @@ visible devices, of one process or several (`lfjax.distributed`), with logs, a p
 of the whole carry, resume and signals.
 
 Only at chunk boundaries does anything come back to the host: per-chunk metrics (one JSONL line per seed),
-the progress bar, and every `checkpoint_every` chunks a checkpoint. SIGTERM/SIGINT finish the running
+the progress bar, every `run.validate_every` chunks a compiled validation of every member that keeps its best
+parameters and can stop it (`lfjax.validator`), and every `checkpoint_every` chunks a checkpoint. SIGTERM/SIGINT finish the running
 chunk, save, and exit cleanly; a SIGKILL loses at most the chunks since the last checkpoint. Resuming
 replays nothing: the restored carry goes into the same compiled program, so a resumed run ends
 bit-identical to an uninterrupted one on the same machine.
@@ -28,12 +29,12 @@ from pathlib import Path
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import yaml
-from jax.sharding import Mesh, NamedSharding, PartitionSpec
+from jax.sharding import NamedSharding
 
 from lfjax import distributed, validator
+from lfjax.batch import over_seeds, place, seed_mesh
 from lfjax.config import TrainConfig, config_diff, from_dict
 from lfjax.learners import Learner, config_record, make_learner
 from lfjax.monitor import TensorBoardWriter
@@ -60,14 +61,6 @@ REPORTING_FIELDS = ("run.label", "run.group")  # TrainConfig fields a resume may
 
 class TrainingDiverged(RuntimeError):
     """A non-finite loss or Q-value appeared; the last good checkpoint is kept."""
-
-
-def seed_mesh(num_seeds: int) -> NamedSharding:
-    """Shard the seed axis over the largest number of visible devices that divides the seed count."""
-    devices = jax.devices()
-    n = max(d for d in range(1, len(devices) + 1) if num_seeds % d == 0)
-    mesh = Mesh(np.array(devices[:n]), ("seed",))
-    return NamedSharding(mesh, PartitionSpec("seed"))
 
 
 @dataclasses.dataclass
@@ -157,39 +150,6 @@ def _programs(factory: Callable, config: TrainConfig, num_seeds: int,
     return learner, sharding, init, chunk_fn
 
 
-@dataclasses.dataclass(frozen=True)
-class _Validation:
-    """The run's compiled validation (`lfjax.validator`) over its members."""
-
-    init: Any  # params [M, ...] → ValidationState [M]
-    step: Any  # (state, (params, chunk, progress, member: [M] each)) → (state, stop [M]); the state is donated
-    freeze: Any  # (finished [M], stop [M]) → finished [M]
-
-
-@functools.lru_cache(maxsize=8)
-def _validation_programs(config: TrainConfig, network: Any, num_seeds: int, sharding: NamedSharding) -> _Validation:
-    """The validation programs of `num_seeds` members, built once per process and (config, network, count)."""
-    v = validator.Validator(config, network)
-    lifted = over_seeds(v.step, num_seeds)
-    return _Validation(
-        init=jax.jit(over_seeds(v.init, num_seeds), out_shardings=sharding),
-        step=jax.jit(lambda state, rest: lifted((state, *rest)), donate_argnums=0, out_shardings=(sharding, sharding)),
-        freeze=jax.jit(lambda finished, stop: finished | stop, out_shardings=sharding))
-
-
-def over_seeds(fn, num_seeds: int):
-    """`fn` (one seed's pytree → pytree) lifted to a leading [S] seed axis: `vmap` for several seeds, the
-    unbatched `fn` between a free squeeze and expand for one (checkpoints and logs keep the [1, ...] axis)."""
-    if num_seeds > 1:
-        return jax.vmap(fn)
-
-    def one(x):
-        out = fn(jax.tree_util.tree_map(lambda a: a[0], x))
-        return jax.tree_util.tree_map(lambda a: a[None], out)
-
-    return one
-
-
 def run_experiment(
     config: TrainConfig,
     seeds: list[int],
@@ -212,11 +172,8 @@ def run_experiment(
     rows = members(seeds, sweep)
     board = TensorBoardWriter(out_dir, [m.folder for m in rows]) if tensorboard and primary else None
     learner, sharding, init, chunk_fn = _programs(make_learner, config, len(rows), tuple(sweep or ()))
-    checks = (_validation_programs(config, learner.network, len(rows), sharding)
-              if config.run.validate_every else None)
-    init_args = _init_args(rows, sharding)
-
-    mngr = _checkpoint_manager(out_dir)
+    checks = validator.programs(config, learner.network, len(rows), sharding) if config.run.validate_every else None
+    init_args, mngr = _init_args(rows, sharding), _checkpoint_manager(out_dir)
     carry, vstate, chunk = _start(out_dir, config, rows, learner, init, init_args, sharding, mngr, resume, command,
                                   sweep, checks)
 
@@ -229,13 +186,9 @@ def run_experiment(
                 status = "interrupted"
                 break
             t_chunk = time.time()
-            new_carry, metrics = chunk_fn(carry)
-            metrics = jax.device_get(distributed.gather(metrics))
-            _check_finite(metrics, rows, chunk + 1, last_saved, out_dir)
-            carry, chunk = new_carry, chunk + 1
-            if checks is not None and validator.due(config, chunk, bool(np.all(metrics["finished"]))):
-                carry, vstate, val = _validate(checks, learner, carry, vstate, chunk, sharding)
-                metrics = {**metrics, **val}
+            carry, vstate, metrics = _train_chunk(chunk_fn, checks, learner, config, rows, carry, vstate, chunk,
+                                                  (last_saved, out_dir, sharding))
+            chunk += 1
             if primary:
                 write_logs(out_dir, rows, metrics, chunk, time.time() - t0, board)
             if config.run.snapshot_every and chunk % config.run.snapshot_every == 0:
@@ -243,9 +196,7 @@ def run_experiment(
             done_all = bool(np.all(metrics["finished"] | metrics.get("val_stop", False)))
             stop_now = distributed.any_process(stop.requested)
             if chunk % config.run.checkpoint_every == 0 or done_all or stop_now:
-                mngr.save(chunk, args=_save_args(carry, vstate))
-                mngr.wait_until_finished()
-                last_saved = chunk
+                last_saved = _checkpoint(mngr, chunk, carry, vstate)
             if bar is not None:
                 _update_bar(bar, learner, config, metrics, time.time() - t_chunk)
             if stop_now:  # every process stops at the same chunk
@@ -260,20 +211,20 @@ def run_experiment(
     return RunResult(status=status, chunks=chunk, out_dir=out_dir, carry=carry)
 
 
-def _validate(checks: _Validation, learner: Learner, carry: Any, vstate: Any, chunk: int, sharding: NamedSharding
-              ) -> tuple[Any, Any, dict]:
-    """Validate every member after `chunk`, keep each one's best, freeze the solved ones (`run.stop_when_solved`)
-    → (carry, validation state, the log's validation fields [M] each)."""
-    progress = getattr(carry, learner.budget_metric)  # [M]
-    n = progress.shape[0]
-    chunks, member = _place(np.full(n, chunk, np.int32), sharding), _place(np.arange(n, dtype=np.int32), sharding)
-    vstate, stop = checks.step(vstate, (carry.train.params, chunks, progress.astype(jnp.int32), member))
-    carry = carry.replace(finished=checks.freeze(carry.finished, stop))
-    got = jax.device_get(distributed.gather({"last": vstate.last_success, "best": vstate.best_success,
-                                             "solved": vstate.solved, "stop": stop}))
-    val = {name: got["last"][:, g] for g, name in enumerate(validator.VALIDATION_FIELDS)}
-    return carry, vstate, {**val, "val_best": np.min(got["best"], axis=1), "val_solved": got["solved"],
-                           "val_stop": got["stop"]}
+def _train_chunk(chunk_fn: Any, checks: validator.Programs | None, learner: Learner, config: TrainConfig,
+                 rows: list[Member], carry: Any, vstate: Any, chunk: int, where: tuple) -> tuple[Any, Any, dict]:
+    """Chunk `chunk + 1`: the compiled training, its metrics on the host (checked finite), then a validation
+    when one is due → (carry, validation state, metrics). `where`: (last checkpoint, out_dir, sharding)."""
+    last_saved, out_dir, sharding = where
+    new_carry, metrics = chunk_fn(carry)
+    metrics = jax.device_get(distributed.gather(metrics))
+    _check_finite(metrics, rows, chunk + 1, last_saved, out_dir)
+    if checks is not None and validator.due(config, chunk + 1, bool(np.all(metrics["finished"])),
+                                            metrics["success_window"]):
+        new_carry, vstate, val = validator.validate(checks, learner.budget_metric, new_carry, vstate, chunk + 1,
+                                                    sharding)
+        metrics = {**metrics, **val}
+    return new_carry, vstate, metrics
 
 
 def _close(*opened: Any) -> None:
@@ -285,7 +236,7 @@ def _close(*opened: Any) -> None:
 
 def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Learner, init: Any, init_args: Any,
            sharding: NamedSharding, mngr: Any, resume: bool, command: str | None,
-           sweep: dict | None, checks: _Validation | None) -> tuple[Any, Any, int]:
+           sweep: dict | None, checks: validator.Programs | None) -> tuple[Any, Any, int]:
     """(carry, validation state or None, chunk): restored from the latest checkpoint on a resume (its logs cut
     back to it, the resume recorded), else fresh from the members' keys (and swept values) with the config and
     run metadata written."""
@@ -329,17 +280,12 @@ def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Lear
     return carry, vstate, chunk
 
 
-def _place(host: np.ndarray, sharding: NamedSharding) -> jax.Array:
-    """A host array [M, ...] on the devices by `sharding` (over several processes: each its own shards)."""
-    return jax.make_array_from_callback(host.shape, sharding, lambda index: host[index])
-
-
 def _init_args(rows: list[Member], sharding: NamedSharding) -> Any:
     """What the jitted init takes: the members' PRNG keys [M, 2]; with a sweep, (keys, {field: [M] values})."""
-    keys = _place(np.stack([np.asarray(jax.random.PRNGKey(m.seed)) for m in rows]), sharding)  # one way for all
+    keys = place(np.stack([np.asarray(jax.random.PRNGKey(m.seed)) for m in rows]), sharding)  # one way for all
     if rows[0].hparams is None:
         return keys
-    return keys, {k: _place(np.array([m.hparams[k] for m in rows], np.float32), sharding) for k in rows[0].hparams}
+    return keys, {k: place(np.array([m.hparams[k] for m in rows], np.float32), sharding) for k in rows[0].hparams}
 
 
 def _member_init(learner: Learner, sweep: dict | None) -> Callable:
@@ -398,6 +344,13 @@ def _update_bar(bar: Any, learner: Learner, config: TrainConfig, metrics: dict, 
     bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
                     success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}", **val)
     bar.refresh()
+
+
+def _checkpoint(mngr: Any, chunk: int, carry: Any, vstate: Any) -> int:
+    """Save the carry (and the validation state) as checkpoint `chunk`, synchronously → `chunk`."""
+    mngr.save(chunk, args=_save_args(carry, vstate))
+    mngr.wait_until_finished()
+    return chunk
 
 
 def _save_args(carry: Any, vstate: Any = None):

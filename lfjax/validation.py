@@ -40,6 +40,7 @@ def validate(cfg: TrainConfig) -> None:
     _int("run.success_window", cfg.run.success_window, 1)
     _int("run.validate_every", cfg.run.validate_every, 0)
     _int("run.validate_episodes", cfg.run.validate_episodes, 1)
+    _real("run.validate_min_success", cfg.run.validate_min_success, 0, 1, False, False)
     if not isinstance(cfg.run.stop_when_solved, bool):
         _fail("run.stop_when_solved", "a bool", cfg.run.stop_when_solved)
     if cfg.run.stop_when_solved and not cfg.run.validate_every:

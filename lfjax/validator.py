@@ -18,12 +18,16 @@ parameter is a bit-exact copy and a resume is bit-identical.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
+from lfjax import distributed
+from lfjax.batch import over_seeds, place
 from lfjax.config import TrainConfig
 from lfjax.env.dynamics import DynamicsConfig
 from lfjax.env.faults import FaultConfig
@@ -120,16 +124,55 @@ class Validator:
         return state, state.solved & jnp.bool_(self.config.run.stop_when_solved)
 
 
-def due(config: TrainConfig, chunk: int, all_finished: bool) -> bool:
-    """Whether the host loop validates after `chunk`: every `run.validate_every` chunks, and once at the end
-    (the final parameters are always validated)."""
-    every = config.run.validate_every
-    return bool(every) and (chunk % every == 0 or all_finished)
+@dataclasses.dataclass(frozen=True)
+class Programs:
+    """A run's compiled validation over its [M] members."""
+
+    init: Any  # params [M, ...] → ValidationState [M]
+    step: Any  # (state, (params, chunk, progress, member: [M] each)) → (state, stop [M]); the state is donated
+    freeze: Any  # (finished [M], stop [M]) → finished [M]
+
+
+@functools.lru_cache(maxsize=8)
+def programs(config: TrainConfig, network: Any, num_members: int, sharding: Any) -> Programs:
+    """The validation programs of `num_members` members, built once per process and (config, network, count)."""
+    v = Validator(config, network)
+    lifted = over_seeds(v.step, num_members)
+    return Programs(
+        init=jax.jit(over_seeds(v.init, num_members), out_shardings=sharding),
+        step=jax.jit(lambda state, rest: lifted((state, *rest)), donate_argnums=0, out_shardings=(sharding, sharding)),
+        freeze=jax.jit(lambda finished, stop: finished | stop, out_shardings=sharding))
+
+
+def validate(progs: Programs, budget_metric: str, carry: Any, state: ValidationState, chunk: int, sharding: Any
+             ) -> tuple[Any, ValidationState, dict]:
+    """Validate every member after `chunk`, keep each one's best, freeze the solved ones (`run.stop_when_solved`)
+    → (carry, validation state, the log's validation fields, [M] each)."""
+    progress = getattr(carry, budget_metric)  # [M] env steps or episodes
+    n = progress.shape[0]
+    chunks, member = place(np.full(n, chunk, np.int32), sharding), place(np.arange(n, dtype=np.int32), sharding)
+    state, stop = progs.step(state, (carry.train.params, chunks, progress.astype(jnp.int32), member))
+    carry = carry.replace(finished=progs.freeze(carry.finished, stop))
+    got = jax.device_get(distributed.gather({"last": state.last_success, "best": state.best_success,
+                                             "solved": state.solved, "stop": stop}))
+    val = {name: got["last"][:, g] for g, name in enumerate(VALIDATION_FIELDS)}
+    return carry, state, {**val, "val_best": np.min(got["best"], axis=1), "val_solved": got["solved"],
+                          "val_stop": got["stop"]}
+
+
+def due(config: TrainConfig, chunk: int, all_finished: bool, training_success: Any) -> bool:
+    """Whether the host loop validates after `chunk`: every `run.validate_every` chunks once some member's
+    running training success ([M]) reaches `run.validate_min_success` (before, a validation would find nothing
+    and cost the most: unsolved episodes run to their time limit), and always at the end."""
+    run = config.run
+    if not run.validate_every:
+        return False
+    return all_finished or (chunk % run.validate_every == 0
+                            and bool(np.max(training_success) >= run.validate_min_success))
 
 
 def summary(state: ValidationState, i: int, config: TrainConfig, budget_metric: str, log: list[dict]) -> dict:
     """Member i's validation record for its summary.json; wall times read from its log lines."""
-    import numpy as np
 
     wall = {r["chunk"]: r.get("wall_s") for r in log}
     rates = lambda x: {g: float(v) for g, v in zip(SOLVED_GEOMETRIES, np.asarray(x)[i])}  # noqa: E731
@@ -146,5 +189,5 @@ def summary(state: ValidationState, i: int, config: TrainConfig, budget_metric: 
     return out
 
 
-__all__ = ["VALIDATION_FIELDS", "ValidationState", "Validator", "better", "due", "init_state", "record", "summary",
+__all__ = ["VALIDATION_FIELDS", "ValidationState", "Validator", "better", "due", "init_state", "Programs", "programs", "record", "summary", "validate",
            "validation_keys"]

@@ -81,6 +81,9 @@ def main(argv: list[str] | None = None) -> int:
                             "env_steps": last["env_steps"], "episodes": last["episodes"],
                             "hard": ev["hard"], "generalization": ev["generalization"], "solved": solved,
                             "within_limit_s": solve_s <= args.limit_s}
+        trained = json.loads((out / f"seed{s}" / "summary.json").read_text())
+        if "validation" in trained:  # validated inside training: where the kept policy and the solve came
+            rows[f"seed{s}"]["validation"] = trained["validation"]
         print(f"{s:<5} {solve_s:>8.1f} {last['wall_s']:>7.1f} {eval_s:>7.1f} {100 * hard:>6.1f}% {100 * fresh:>6.1f}%  "
               f"{str(solved):<6}  {cache}")
         if args.runs:  # keep the policy, log and evaluation under <runs>/seed<k>/ as a normal run's seed dir

@@ -126,7 +126,7 @@ def bench_sample(config, prioritized: bool, steps: int):
     return _timer(lambda: run_scan(state, jax.random.PRNGKey(1)))
 
 
-def bench_pqn(config, repeats: int) -> dict:
+def bench_pqn(config, repeats: int, trained_params=None) -> dict:
     """PQN for one seed (the unbatched program): env steps/s of a whole iteration and the split between
     acting (the rollout: network forward + env step), targets (the next-state pass + reverse scan) and
     updates (epochs × minibatches), each timed as its own compiled program on a trained-for-a-while carry."""
@@ -158,6 +158,14 @@ def bench_pqn(config, repeats: int) -> dict:
               "updates": _timer(lambda: update(c.train, traj, target, key))}
     for once in timers.values():  # compile and warm each
         once()
+    if config.run.validate_every:  # one validation of this seed (both geometries), as the host loop runs it
+        from lfjax.validator import Validator
+
+        validate = jax.jit(Validator(config, learner.network).success)
+        for name, params in (("validation", c.train.params), ("validation_trained", trained_params)):
+            if params is not None:
+                timers[name] = _timer(lambda p=params: validate(p, jnp.int32(0), jnp.int32(0)))
+                timers[name]()
     times = interleaved(timers, repeats)
     best = {k: min(v) for k, v in times.items()}
     n = learner.rollout_size
@@ -184,6 +192,14 @@ def bench_pqn(config, repeats: int) -> dict:
         "pqn_split_fraction": {k: round(best[k] / parts, 3) for k in ("acting", "targets", "updates")},
         "pqn_parts_over_iteration": round(parts / best["iteration"], 3),
         "pqn_acting_env_steps_per_s": round(n / best["acting"]),
+        **({"pqn_validation_ms": {"untrained": round(1e3 * best["validation"], 1),
+                                  **({"trained": round(1e3 * best["validation_trained"], 1)}
+                                     if "validation_trained" in best else {})},
+            "pqn_validation_means": f"one validation of one seed: {config.run.validate_episodes} greedy episodes on "
+                                    "each of Hard and fresh geometries; untrained: the carry after 3 iterations "
+                                    "(episodes end at a wall or the time limit), trained: --pqn-policy's parameters",
+            "pqn_chunk_iterations": config.run.chunk_steps // config.pqn.rollout_steps,
+            "pqn_validate_every_chunks": config.run.validate_every} if "validation" in best else {}),
     }
 
 
@@ -224,6 +240,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=10, help="interleaved timing rounds (the fastest counts)")
     ap.add_argument("--pqn-config", default=str(ROOT / "configs" / "pqn.yaml"))
     ap.add_argument("--only", choices=("dqn", "pqn"), default=None, help="benchmark one learner only")
+    ap.add_argument("--pqn-policy", default=None, help="a trained policy of --pqn-config's network: its validation "
+                                                       "is timed too (a solved policy's episodes end sooner)")
     args = ap.parse_args()
     meta = {"command": "python scripts/bench_train.py " + " ".join(sys.argv[1:]),
             "jax": jax.__version__, "device": str(jax.devices()[0]), "cpu_count": os.cpu_count(),
@@ -231,7 +249,11 @@ def main() -> None:
             "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     pqn = {}
     if args.only != "dqn":
-        pqn = {**bench_pqn(load_config(args.pqn_config), args.repeats), "pqn_config_file": _repo_path(args.pqn_config)}
+        from lfjax.policy import load_policy
+
+        trained = None if args.pqn_policy is None else load_policy(args.pqn_policy).params
+        pqn = {**bench_pqn(load_config(args.pqn_config), args.repeats, trained),
+               "pqn_config_file": _repo_path(args.pqn_config)}
         if args.only == "pqn":
             out = {**pqn, "repeats": args.repeats, **meta}
             print(json.dumps(out, indent=1))

@@ -101,9 +101,9 @@ def scripted(monkeypatch):
     """Validation success read from SCRIPT[member, chunk] instead of played (the bookkeeping is the real one)."""
     table = jnp.asarray(SCRIPT)
     monkeypatch.setattr(validator.Validator, "success", lambda self, params, chunk, member: table[member, chunk])
-    experiment._validation_programs.cache_clear()  # a program compiled with the real success is not reused
+    validator.programs.cache_clear()  # a program compiled with the real success is not reused
     yield
-    experiment._validation_programs.cache_clear()
+    validator.programs.cache_clear()
 
 
 def _policy_params(path: Path):
@@ -167,3 +167,11 @@ def test_a_real_validation_runs_in_the_loop(tmp_path):
     s = json.loads((tmp_path / "run" / "seed0" / "summary.json").read_text())
     assert s["validation"]["validations"] == 3 and s["validation"]["episodes"] == 8
     assert all(0.0 <= x <= 1.0 for x in s["validation"]["best"]["success"].values())
+
+
+def test_validation_is_due_every_k_chunks_once_training_succeeds_and_always_at_the_end():
+    cfg = _tiny(validate_every=2, validate_min_success=0.5)
+    low, high = np.array([0.1, 0.4]), np.array([0.1, 0.6])
+    assert [validator.due(cfg, c, False, high) for c in (1, 2, 3, 4)] == [False, True, False, True]
+    assert not validator.due(cfg, 2, False, low) and validator.due(cfg, 3, True, low)
+    assert not validator.due(_tiny(), 2, True, high)  # validate_every = 0: never
