@@ -164,6 +164,16 @@ def _member_label(folder: str) -> str:
     return f"seed {folder.removeprefix('seed')}" if "/" not in folder else folder
 
 
+def _validated(v: dict | None) -> str:
+    """What the saved policy is, for a run validated inside training (`lfjax.validator`): empty otherwise."""
+    if not v:
+        return ""
+    best = v["best"]
+    rates = " / ".join(f"{100 * x:.1f}%" for x in best["success"].values())
+    solved = f", validated solved at {v['solved']['wall_s']} s" if v["solved"] else ", never validated solved"
+    return f"  (the best validation: chunk {best['chunk']}, Hard / fresh {rates}{solved})"
+
+
 def _prog_command(prog: str) -> str:
     return "python scripts/run.py" if prog.endswith("run.py") else (
         "python scripts/evaluate.py" if prog.endswith("evaluate.py") else prog)
@@ -201,7 +211,7 @@ def report(out: Path, folders: list[str], episodes: int, progress: bool = True) 
             m = results[f][g]
             lo, hi = m["success_ci95"]
             row += f" {100 * m['success_rate']:>9.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]"
-        print(row + f"   {out / f / 'policy.msgpack'}")
+        print(row + f"   {out / f / 'policy.msgpack'}" + _validated(summary.get("validation")))
     if results:
         print(f"(training success: the last ε-greedy training episodes; greedy: {episodes} episodes per seed and "
               f"geometry, 95% Wilson intervals, written to {out / 'eval_final.json'})")

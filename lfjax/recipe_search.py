@@ -1,0 +1,101 @@
+"""A recipe search read from its runs: each candidate is one run of several development seeds, vmapped, trained
+with validation inside training and `run.stop_when_solved` (`lfjax.validator`). Per candidate: how many seeds
+validated as solved, the env steps each took, and, with the recipe's single-seed training throughput measured
+on this machine (`throughput`), the training seconds those env steps cost a seed trained alone.
+
+These are development numbers (the validation key chose them); a winner is confirmed on seeds and keys used for
+nothing else (`scripts/bench_solve.py`).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lfjax.config import TrainConfig, from_dict
+
+
+def candidate_row(run_dir: Path) -> dict:
+    """One candidate run → its config changes (the run's `--set`s), seeds, solved count and env steps to solved."""
+    meta = json.loads((run_dir / "run.json").read_text())
+    seeds, steps, best = meta["seeds"], {}, {}
+    for s in seeds:
+        summary = json.loads((run_dir / f"seed{s}" / "summary.json").read_text())
+        v = summary["validation"]
+        steps[s] = v["solved"]["env_steps"] if v["solved"] else None
+        best[s] = min(v["best"]["success"].values())
+    solved = [x for x in steps.values() if x is not None]
+    command = meta.get("command") or ""
+    sets = [a.split("=", 1) for a in command.split() if "=" in a and not a.startswith("--")]
+    return {"name": run_dir.name, "changes": {k: v for k, v in sets if not k.startswith("run.")},
+            "command": command, "seeds": seeds, "solved": len(solved), "env_steps_to_solved": steps,
+            "env_steps_to_solved_median": float(np.median(solved)) if solved else None,
+            "env_steps_to_solved_max": max(solved) if len(solved) == len(seeds) else None,
+            "best_validation_min": best, "config": meta["config"]}
+
+
+def throughput(config: TrainConfig, repeats: int = 5) -> float:
+    """Env steps per second of one seed's PQN training iteration (the unbatched compiled program, no
+    validation), the best of `repeats` after a warm-up."""
+    import jax
+
+    from lfjax.learners.pqn import PQNLearner
+
+    learner = PQNLearner(config)
+    iteration = jax.jit(learner.iteration)
+    c = jax.jit(learner.init)(jax.random.PRNGKey(0))
+    for _ in range(3):
+        c, m = iteration(c)
+    jax.block_until_ready(c)
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        c, m = iteration(c)
+        jax.block_until_ready(c)
+        best = min(best, time.perf_counter() - t)
+    return learner.rollout_size / best
+
+
+def with_seconds(row: dict, steps_per_s: float) -> dict:
+    """`row` with its throughput and the training seconds of its env steps to solved (a seed alone)."""
+    secs = {s: (None if x is None else round(x / steps_per_s, 1)) for s, x in row["env_steps_to_solved"].items()}
+    solved = [x for x in secs.values() if x is not None]
+    return {**row, "env_steps_per_s": round(steps_per_s), "train_s_to_solved": secs,
+            "train_s_to_solved_median": round(float(np.median(solved)), 1) if solved else None,
+            "train_s_to_solved_max": max(solved) if len(solved) == len(secs) else None}
+
+
+def config_of(row: dict) -> TrainConfig:
+    """The candidate's training config, as its run recorded it."""
+    return from_dict(row["config"])
+
+
+def figure(rows: list[dict], path: Path) -> Path:
+    """Seeds solved against the median training seconds to solved, one point per candidate, named."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for r in rows:
+        x = r.get("train_s_to_solved_median")
+        if x is None:
+            continue
+        ax.scatter(x, r["solved"], color="tab:blue" if r["solved"] == len(r["seeds"]) else "tab:gray")
+        ax.annotate(r["name"], (x, r["solved"]), textcoords="offset points", xytext=(4, 3), fontsize=7)
+    ax.set_xlabel("median training seconds to solved, a seed alone (estimated from env steps)")
+    ax.set_ylabel("development seeds solved")
+    ax.set_ylim(-0.3, max(len(r["seeds"]) for r in rows) + 0.5)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["candidate_row", "config_of", "figure", "throughput", "with_seconds"]
