@@ -2,7 +2,12 @@
 # stack, 40 golden-ratio actions and 3 × 256 dueling LayerNorm network, trained from scratch on the
 # full-strength randomised geometry (no curriculum: every episode gap 2.0, door 1.0, d_coll 0.50, a fresh
 # randomised layout). 256 envs × 32-step rollouts, λ = 0.9, γ = 0.99, 2 epochs × 8 minibatches of 1,024,
-# RAdam 3e-4 decayed linearly to 0, ε 1 → 0.05 over the first 30% of the budget. No replay, no target network.
+# RAdam 3e-4 decayed linearly to 0 over the 3M-step budget, ε 1 → 0.05 over its first 30%. No replay, no target
+# network. Validated inside training (lfjax.validator): every chunk, once its ε-greedy success reaches 0.5, the
+# greedy policy plays 512 Hard and 512 fresh-geometry episodes on the validation key, and the best is kept as
+# the policy. Training stops once both reach 99.6% (at most 2 failures in 512 each: a margin over the 99%
+# standard) and 512 other episodes per geometry confirm it. The same recipe trained to its budget with its
+# last step kept: configs/pqn_budget.yaml; the recipe search: docs/pqn.md.
 inherit: paper.yaml
 run:
   name: pqn
@@ -10,6 +15,12 @@ run:
   group: PQN
   chunk_steps: 320  # 10 rollouts per compiled chunk
   checkpoint_every: 10
+  validate_every: 1
+  validate_episodes: 512
+  validate_min_success: 0.5
+  stop_when_solved: true
+  stop_success: 0.996
+  confirm_episodes: 512
 algorithm: pqn
 num_envs: 256
 curriculum:

@@ -4,7 +4,7 @@
 # 0.1 s. The range covers the `pioneer` and `sluggish` classes of lfjax.env.dynamics.PRESETS with room on
 # either side; the nominal world (exact (v, ω)) is its fast end. The leader observes its measured
 # (v, ω) (odometry), so it can tell a sluggish robot from a fast one. 8 M env steps, 2.7 × pqn.yaml's budget (6 M left seed 1 at fresh 98.0%).
-inherit: pqn.yaml
+inherit: pqn_budget.yaml
 run:
   name: pqn_dynamics
   label: pqn_dynamics (ours)

@@ -2,7 +2,7 @@
 # afresh for every episode (domain randomisation, world.md §16): each level uniform in [0, the value below]
 # (scan_offset in ±0.1 rad, latency an integer in {0, 1, 2}), all at once. The ceilings sit in the middle of
 # the robustness grid (scripts/robustness.py) so that the grid's upper levels stay out of distribution.
-inherit: pqn.yaml
+inherit: pqn_budget.yaml
 run:
   name: pqn_faults
   label: pqn_faults (ours)

@@ -5,7 +5,7 @@
 # combination, or learning under it. This one keeps the sensor faults (where the nominal policies are weakest:
 # dropped beams, a scan offset) and slip, allows at most 1 step of latency, drops the actuation noise and
 # shrinks the odometry drift.
-inherit: pqn.yaml
+inherit: pqn_budget.yaml
 run:
   name: pqn_faults_mild
   label: pqn_faults_mild (ours)

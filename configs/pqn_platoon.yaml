@@ -2,7 +2,7 @@
 # the last follower (follower_obs: first_and_last, 40 per frame), success only when every robot has passed the
 # door (success_mode: platoon), and each follower link's channel drawn afresh per episode: delays uniform in
 # [delay_min, delay_max] with delay_min in 2..4 and delay_max in 4..4, packet loss uniform in [0, 0.3].
-inherit: pqn.yaml
+inherit: pqn_budget.yaml
 run:
   name: pqn_platoon
   label: pqn_platoon (ours)

@@ -4,7 +4,7 @@
 # observation (first_and_last, 40 per frame), success only once every robot is past the door, and each
 # episode's channel drawn afresh: delays 2..4 steps, loss 0–30% in Gilbert–Elliott bursts of mean 1–8 messages.
 # Twice the default budget (6M env steps): the task is larger.
-inherit: pqn.yaml
+inherit: pqn_budget.yaml
 run:
   name: platoon8
   label: platoon8 (ours)

@@ -3,7 +3,7 @@
 # After it the greedy policy passes the fixed phase-1 geometry, measured with the follower's dead-band in the
 # compiled env: seed 0 alone 79 of 100 episodes; seeds 0..2 vmapped 98, 100 and 100. At 0.8M, the budget
 # before, they passed 0, 100 and 7 (and 100, 79 and 100 before the fix): 0.8M sat on the edge either way.
-inherit: pqn.yaml
+inherit: pqn_budget.yaml
 run:
   name: pqn_smoke
   label: pqn_smoke (ours)

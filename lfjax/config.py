@@ -121,7 +121,13 @@ class RunConfig:
     validate_episodes: int = 256  # validation episodes per geometry, on the validation key
     # validate only once some member's running training success (success_window episodes) reaches this (0: always)
     validate_min_success: float = 0.0
-    stop_when_solved: bool = False  # freeze a member once a validation meets the solved standard on both geometries
+    stop_when_solved: bool = False  # freeze a member once a validation reaches stop_success on both geometries
+    # episodes per geometry of a second validation set, played only when a validation reaches stop_success: a member
+    # counts as solved when both sets do (0: no confirmation)
+    confirm_episodes: int = 0
+    # the validation success on both geometries that counts as solved (≥ the solved standard, 0.99; above it is a
+    # margin for the noise of the evaluation that reports on other episodes)
+    stop_success: float = 0.99
     success_window: int = 100  # episodes in the running success rate
 
 

@@ -68,28 +68,48 @@ def with_seconds(row: dict, steps_per_s: float) -> dict:
             "train_s_to_solved_max": max(solved) if len(solved) == len(secs) else None}
 
 
+def recipe_key(row: dict) -> str:
+    """What decides a recipe's throughput: its config less the budget and the run section."""
+    c = {k: v for k, v in row["config"].items() if k != "run"}
+    c["pqn"] = {k: v for k, v in c.get("pqn", {}).items() if k != "total_env_steps"}
+    return json.dumps(c, sort_keys=True)
+
+
 def config_of(row: dict) -> TrainConfig:
     """The candidate's training config, as its run recorded it."""
     return from_dict(row["config"])
 
 
+def solve_row(path: Path) -> dict:
+    """A `scripts/bench_solve.py` file as a point beside the candidates: each seed trained alone, its training
+    loop's measured seconds (validation included) where its validation passed."""
+    data = json.loads(path.read_text())
+    rows = data["per_seed"].values()
+    passed = [r["training_loop_wall_s"] for r in rows if (r.get("validation") or {}).get("solved")]
+    return {"name": f"{Path(data['config']).stem} (seeds alone, measured)", "seeds": list(data["per_seed"]),
+            "solved": len(passed), "train_s_to_solved_median": round(float(np.median(passed)), 1) if passed else None,
+            "measured": True}
+
+
 def figure(rows: list[dict], path: Path) -> Path:
-    """Seeds solved against the median training seconds to solved, one point per candidate, named."""
+    """The share of seeds solved against the median training seconds to solved, one point per candidate."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = plt.subplots(figsize=(6.8, 3.8))
     for r in rows:
         x = r.get("train_s_to_solved_median")
         if x is None:
             continue
-        ax.scatter(x, r["solved"], color="tab:blue" if r["solved"] == len(r["seeds"]) else "tab:gray")
-        ax.annotate(r["name"], (x, r["solved"]), textcoords="offset points", xytext=(4, 3), fontsize=7)
-    ax.set_xlabel("median training seconds to solved, a seed alone (estimated from env steps)")
-    ax.set_ylabel("development seeds solved")
-    ax.set_ylim(-0.3, max(len(r["seeds"]) for r in rows) + 0.5)
+        y = r["solved"] / len(r["seeds"])
+        colour = "tab:orange" if r.get("measured") else ("tab:blue" if y == 1 else "tab:gray")
+        ax.scatter(x, y, color=colour)
+        ax.annotate(r["name"], (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
+    ax.set_xlabel("median training seconds to solved (blue, grey: estimated from env steps; orange: measured)")
+    ax.set_ylabel("share of seeds validated solved")
+    ax.set_ylim(-0.05, 1.1)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -98,4 +118,4 @@ def figure(rows: list[dict], path: Path) -> Path:
     return path
 
 
-__all__ = ["candidate_row", "config_of", "figure", "throughput", "with_seconds"]
+__all__ = ["candidate_row", "config_of", "figure", "recipe_key", "solve_row", "throughput", "with_seconds"]

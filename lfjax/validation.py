@@ -41,6 +41,8 @@ def validate(cfg: TrainConfig) -> None:
     _int("run.validate_every", cfg.run.validate_every, 0)
     _int("run.validate_episodes", cfg.run.validate_episodes, 1)
     _real("run.validate_min_success", cfg.run.validate_min_success, 0, 1, False, False)
+    _real("run.stop_success", cfg.run.stop_success, 0.99, 1, False, False)
+    _int("run.confirm_episodes", cfg.run.confirm_episodes, 0)
     if not isinstance(cfg.run.stop_when_solved, bool):
         _fail("run.stop_when_solved", "a bool", cfg.run.stop_when_solved)
     if cfg.run.stop_when_solved and not cfg.run.validate_every:

@@ -1,8 +1,8 @@
 """Validation inside training, for every learner: every `run.validate_every` chunks each member's greedy
 policy plays `run.validate_episodes` episodes on each of the solved geometries (Hard and fresh), on the
 validation key, and the member's best parameters so far are kept (`ValidationState`, checkpointed with the
-carry). `run.stop_when_solved` freezes a member (its carry's `finished`) once a validation meets the solved
-standard on both geometries; the others train on in the same program.
+carry). `run.stop_when_solved` freezes a member (its carry's `finished`) once a validation reaches
+`run.stop_success` (at least the solved standard, 99%) on both geometries; the others train on in the same program.
 
     v = Validator(config, learner.network)        # one member's pure pieces; the host loop lifts them to [M]
     vstate = v.init(params)                       # best = the initial parameters, success −1
@@ -44,10 +44,11 @@ class ValidationState:
 
     best_params: Any  # the parameters of the best validation so far (the initial ones before any)
     best_success: jax.Array  # [G] float32 success per solved geometry at the best; -1 before any validation
+    best_passed: jax.Array  # [] bool: the best validation passed (confirmed, with run.confirm_episodes)
     best_chunk: jax.Array  # [] int32 chunk of the best validation (0: none yet)
     best_progress: jax.Array  # [] int32 the learner's budget metric (env steps, episodes) at the best
     last_success: jax.Array  # [G] float32 at the latest validation
-    solved: jax.Array  # [] bool: some validation met the solved standard on every geometry
+    solved: jax.Array  # [] bool: some validation reached run.stop_success on every geometry
     solved_chunk: jax.Array  # [] int32 the first such chunk (0: not solved)
     solved_progress: jax.Array  # [] int32 the budget metric then
     count: jax.Array  # [] int32 validations so far
@@ -59,22 +60,27 @@ def validation_keys(num_geometries: int = len(SOLVED_GEOMETRIES)) -> list[jax.Ar
     return [jax.random.fold_in(root, i) for i in range(num_geometries)]
 
 
-def better(success: jax.Array, best: jax.Array) -> jax.Array:
-    """Whether success [G] beats best [G]: a higher minimum, or the same minimum and a higher mean."""
+def better(success: jax.Array, passed: jax.Array, best: jax.Array, best_passed: jax.Array) -> jax.Array:
+    """Whether a validation (success [G], passed []) beats the best (best [G], best_passed []): a pass beats no
+    pass; then a higher minimum; then, at the same minimum, a higher mean."""
     lo, best_lo = jnp.min(success), jnp.min(best)
-    return (lo > best_lo) | ((lo == best_lo) & (jnp.mean(success) > jnp.mean(best)))
+    by_rates = (lo > best_lo) | ((lo == best_lo) & (jnp.mean(success) > jnp.mean(best)))
+    return (passed & ~best_passed) | ((passed == best_passed) & by_rates)
 
 
-def record(state: ValidationState, params: Any, success: jax.Array, chunk: jax.Array, progress: jax.Array
-           ) -> ValidationState:
-    """`state` after a validation of `params` with success [G] at `chunk` / `progress` (one member)."""
-    take = better(success, state.best_success)
-    solved_now = jnp.all(success >= SOLVED_SUCCESS)
+def record(state: ValidationState, params: Any, success: jax.Array, chunk: jax.Array, progress: jax.Array,
+           passed: jax.Array | None = None) -> ValidationState:
+    """`state` after a validation of `params` with success [G] at `chunk` / `progress` (one member). `passed`: it
+    meets the solved standard (every rate ≥ `run.stop_success`, confirmed on a second set where one is played);
+    None: every rate ≥ 99%."""
+    solved_now = jnp.all(success >= SOLVED_SUCCESS) if passed is None else passed
+    take = better(success, solved_now, state.best_success, state.best_passed)
     first = solved_now & ~state.solved
     pick = lambda new, old: jnp.where(take, new, old)  # noqa: E731
     return ValidationState(
         best_params=jax.tree_util.tree_map(pick, params, state.best_params),
-        best_success=pick(success, state.best_success), best_chunk=pick(chunk, state.best_chunk),
+        best_success=pick(success, state.best_success), best_passed=pick(solved_now, state.best_passed),
+        best_chunk=pick(chunk, state.best_chunk),
         best_progress=pick(progress, state.best_progress), last_success=success,
         solved=state.solved | solved_now, solved_chunk=jnp.where(first, chunk, state.solved_chunk),
         solved_progress=jnp.where(first, progress, state.solved_progress), count=state.count + 1)
@@ -84,7 +90,8 @@ def init_state(params: Any, num_geometries: int = len(SOLVED_GEOMETRIES)) -> Val
     """One member's record before any validation: best = `params` (copied), success −1."""
     zero = jnp.zeros((), jnp.int32)
     return ValidationState(best_params=jax.tree_util.tree_map(jnp.copy, params),
-                           best_success=-jnp.ones((num_geometries,), jnp.float32), best_chunk=zero,
+                           best_success=-jnp.ones((num_geometries,), jnp.float32),
+                           best_passed=jnp.zeros((), bool), best_chunk=zero,
                            best_progress=zero, last_success=-jnp.ones((num_geometries,), jnp.float32),
                            solved=jnp.zeros((), bool), solved_chunk=zero, solved_progress=zero, count=zero)
 
@@ -97,10 +104,14 @@ class Validator:
         self.config = config
         env_config = dataclasses.replace(config.env, faults=FaultConfig(), dynamics=DynamicsConfig())  # nominal
         act = lambda p, obs, state, params, k: jnp.argmax(network.apply(p, obs), -1).astype(jnp.int32)  # noqa: E731
-        self._rollout = _compiled_rollout(("q_network", network), _Uncompared(act), config.frame_stack, env_config,
-                                          config.run.validate_episodes)
+        rollout = lambda n: _compiled_rollout(("q_network", network), _Uncompared(act), config.frame_stack,  # noqa: E731
+                                              env_config, n)
+        self._rollout = rollout(config.run.validate_episodes)
+        self._confirm = rollout(config.run.confirm_episodes) if config.run.confirm_episodes else None
         self._dists = [world_distribution(g) for g in SOLVED_GEOMETRIES]
-        self._keys = [tuple(jax.random.split(k)) for k in validation_keys()]  # (geometry, act) keys, as evaluate
+        g = len(SOLVED_GEOMETRIES)
+        keys = [tuple(jax.random.split(k)) for k in validation_keys(2 * g)]  # (geometry, act) keys, as evaluate
+        self._keys, self._confirm_keys = keys[:g], keys[g:]  # the validation set, the confirmation set
 
     def init(self, params: Any) -> ValidationState:
         """One member's record before any validation."""
@@ -110,17 +121,33 @@ class Validator:
         """Greedy success [G] of one member's `params` on each solved geometry's validation episodes. `chunk` and
         `member` (its row in the run) do not enter it: they let a test script a validation history."""
         del chunk, member
+        return self._rates(self._rollout, self._keys, params)
+
+    def confirmation(self, params: Any, chunk: jax.Array, member: jax.Array) -> jax.Array:
+        """Greedy success [G] on the confirmation set (`run.confirm_episodes` other episodes per geometry), played
+        only after a validation passed. `chunk` and `member` as in `success`."""
+        del chunk, member
+        return self._rates(self._confirm, self._confirm_keys, params)
+
+    def _rates(self, rollout: Any, keys: list, params: Any) -> jax.Array:
         rates = []
-        for dist, (k_geo, k_act) in zip(self._dists, self._keys):
-            out = self._rollout(params, dist, k_geo, k_act)
+        for dist, (k_geo, k_act) in zip(self._dists, keys):
+            out = rollout(params, dist, k_geo, k_act)
             rates.append(jnp.mean((out["outcome"] == SUCCESS).astype(jnp.float32)))
-        return jnp.stack(rates)
+        return jnp.stack(rates)  # [G]
 
     def step(self, args: tuple) -> tuple[ValidationState, jax.Array]:
         """(state, params, chunk [], progress [], member []) of one member → (state after validating `params`,
         stop []): stop is a member that has met the solved standard, when `run.stop_when_solved`."""
         state, params, chunk, progress, member = args
-        state = record(state, params, self.success(params, chunk, member), chunk, progress)
+        threshold = self.config.run.stop_success
+        screen = self.success(params, chunk, member)  # [G]
+        passed = jnp.all(screen >= threshold)
+        if self._confirm is not None:  # a pass on the validation set is confirmed on episodes it has not seen
+            confirm = jax.lax.cond(passed, lambda: self.confirmation(params, chunk, member),
+                                   lambda: jnp.zeros_like(screen))
+            passed = passed & jnp.all(confirm >= threshold)
+        state = record(state, params, screen, chunk, progress, passed)
         return state, state.solved & jnp.bool_(self.config.run.stop_when_solved)
 
 
@@ -178,8 +205,10 @@ def summary(state: ValidationState, i: int, config: TrainConfig, budget_metric: 
     rates = lambda x: {g: float(v) for g, v in zip(SOLVED_GEOMETRIES, np.asarray(x)[i])}  # noqa: E731
     best_chunk, solved_chunk = int(state.best_chunk[i]), int(state.solved_chunk[i])
     out = {"every_chunks": config.run.validate_every, "episodes": config.run.validate_episodes,
+           "confirm_episodes": config.run.confirm_episodes, "stop_success": config.run.stop_success,
            "key": VALIDATION_KEY, "geometries": list(SOLVED_GEOMETRIES), "validations": int(state.count[i]),
            "best": {"chunk": best_chunk, budget_metric: int(state.best_progress[i]), "wall_s": wall.get(best_chunk),
+                    "passed": bool(state.best_passed[i]),
                     "success": rates(state.best_success)},
            "last": {"success": rates(state.last_success)},
            "solved": None, "stop_when_solved": config.run.stop_when_solved}

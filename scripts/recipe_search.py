@@ -22,6 +22,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--measure", action="store_true", help="time each recipe's single-seed training throughput")
     ap.add_argument("--out", required=True, help="JSON output")
     ap.add_argument("--figure", default=None, help="the Pareto figure (PNG)")
+    ap.add_argument("--solve", default=None, help="a scripts/bench_solve.py file drawn beside the candidates")
     args = ap.parse_args(argv)
 
     from lfjax import recipe_search as rs
@@ -34,8 +35,12 @@ def main(argv: list[str] | None = None) -> int:
         print("error: no finished candidate run among the folders given", file=sys.stderr)
         return 2
     rows = [rs.candidate_row(r) for r in done]
-    if args.measure:
-        rows = [rs.with_seconds(r, rs.throughput(rs.config_of(r))) for r in rows]
+    if args.measure:  # one measurement per distinct recipe (candidates that differ only in budget or run share it)
+        speed: dict[str, float] = {}
+        for i, r in enumerate(rows):
+            recipe = rs.recipe_key(r)
+            speed.setdefault(recipe, rs.throughput(rs.config_of(r)))
+            rows[i] = rs.with_seconds(r, speed[recipe])
     print(f"{'candidate':<22} {'solved':>7} {'Msteps med':>10} {'Msteps max':>10} {'steps/s':>8} {'s med':>6} {'s max':>6}")
     for r in rows:
         f = lambda x, d=1e6: "–" if x is None else f"{x / d:.2f}"  # noqa: E731
@@ -48,10 +53,12 @@ def main(argv: list[str] | None = None) -> int:
                         "train_s = env steps / the recipe's single-seed throughput measured here (training only: "
                         "start-up, compile and validation aside)",
                "candidates": [{k: v for k, v in r.items() if k != "config"} for r in rows]}
+    if args.solve:
+        payload["measured"] = rs.solve_row(Path(args.solve))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(payload, indent=1) + "\n")
     if args.figure and args.measure:
-        rs.figure(rows, Path(args.figure))
+        rs.figure(rows + ([payload["measured"]] if args.solve else []), Path(args.figure))
     print(f"wrote {args.out}")
     return 0
 

@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
-# Every number of the README's headline, regenerated from today's code in one command (≈ 65 min on 2 cores;
+# Every number of the README's headline, regenerated from today's code in one command (≈ 60 min on 2 cores;
 # nothing else should run meanwhile, the first three steps are timings):
-#   1. the default from scratch, seeds 0..7 each alone   → results/pqn_solve.json ($LFJAX_RUNS/pqn_solve/: the same
-#                                                           parameters as results/runs/pqn/seed0..7)
-#   2. seeds 8..19 the same way                          → results/pqn_solve_seeds8-19.json, results/runs/pqn/seed8..19/
-#   3. seeds 0..4 again with policy snapshots            → $LFJAX_RUNS/tts/ (not committed: ≈ 20 MB per seed)
+#   1. the default from scratch, seeds 0..19 each alone  → results/pqn_solve.json, results/runs/pqn/seed0..19/
+#   2. seeds 100..107 the same way (seeds no search saw) → results/pqn_solve_seeds100-107.json
+#   3. the recipe before the search (pqn_budget), seeds 0..4 with policy snapshots → $LFJAX_RUNS/tts/ (not committed)
 #   4. time to solve from those snapshots                → results/time_to_solve.json, results/figures/time_to_solve.png
 #   5. every committed policy re-evaluated (Table 2)     → results/eval_cache/, results/table2.{json,md}, results/figures/
 #   6. the exported headline policies                    → results/exported/ (not committed)
@@ -20,10 +19,10 @@ CLEAN_KEY=313372026  # lfjax.evaluate.CLEAN_TEST_KEY
 for step in "${steps[@]}"; do
   echo "== step $step ($(date -u +%H:%M:%S))"
   case "$step" in
-    1) python scripts/bench_solve.py --config configs/pqn.yaml --seed 0..7 --out results/pqn_solve.json --runs "$RUNS/pqn_solve" ;;
-    2) python scripts/bench_solve.py --config configs/pqn.yaml --seed 8..19 --out results/pqn_solve_seeds8-19.json --runs results/runs/pqn ;;
+    1) python scripts/bench_solve.py --config configs/pqn.yaml --seed 0..19 --out results/pqn_solve.json --runs results/runs/pqn ;;
+    2) python scripts/bench_solve.py --config configs/pqn.yaml --seed 100..107 --out results/pqn_solve_seeds100-107.json --runs "$RUNS/pqn_solve_100-107" ;;
     3) rm -rf "$RUNS/tts"
-       python scripts/bench_solve.py --config configs/pqn.yaml --set run.snapshot_every=2 --seed 0..4 --out "$RUNS/tts/solve.json" --runs "$RUNS/tts/pqn" ;;
+       python scripts/bench_solve.py --config configs/pqn_budget.yaml --set run.snapshot_every=2 --seed 0..4 --out "$RUNS/tts/solve.json" --runs "$RUNS/tts/pqn" ;;
     4) python scripts/time_to_solve.py --run "pqn=$RUNS/tts/pqn" --out results/time_to_solve.json --figure results/figures/time_to_solve.png ;;
     5) rm -rf results/eval_cache
        python scripts/make_figures.py --episodes 500 > /dev/null ;;

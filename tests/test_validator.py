@@ -41,7 +41,7 @@ def _episode_draws(key: jax.Array, n: int) -> np.ndarray:
 def test_validation_keys_are_disjoint_from_the_evaluation_and_clean_keys():
     assert VALIDATION_KEY not in (EVAL_KEY, CLEAN_TEST_KEY)
     others = [jax.random.PRNGKey(EVAL_KEY), jax.random.PRNGKey(CLEAN_TEST_KEY)]
-    keys = validator.validation_keys()
+    keys = validator.validation_keys(4)  # the validation and the confirmation sets, each geometry
     assert len({tuple(np.asarray(k).tolist()) for k in keys + others}) == len(keys) + len(others)
     n = 256
     reported = np.concatenate([_episode_draws(k, n) for k in others])
@@ -67,6 +67,13 @@ def test_record_keeps_the_best_and_the_first_solved():
     for chunk, success in ((1, [0.9, 0.92]), (2, [0.95, 0.9])):
         s2 = validator.record(s2, jnp.full(3, float(chunk)), jnp.asarray(success), jnp.int32(chunk), jnp.int32(chunk))
     assert int(s2.best_chunk) == 2 and not bool(s2.solved)
+    # run.stop_success above the standard: 0.992 is not solved at 0.995
+    s3 = validator.init_state(jnp.zeros(3))
+    for chunk, success, passed in ((1, [1.0, 1.0], False), (2, [1.0, 0.996], True), (3, [1.0, 1.0], False)):
+        s3 = validator.record(s3, jnp.full(3, float(chunk)), jnp.asarray(success), jnp.int32(chunk), jnp.int32(chunk),
+                              jnp.bool_(passed))
+    # a validation that passed (confirmed) outranks higher rates that did not
+    assert bool(s3.solved) and int(s3.solved_chunk) == 2 and int(s3.best_chunk) == 2 and bool(s3.best_passed)
 
 
 def test_config_refuses_bad_validation_fields():
@@ -76,11 +83,15 @@ def test_config_refuses_bad_validation_fields():
         _tiny(validate_every=1, validate_episodes=0)
     with pytest.raises(ValueError, match=r"run.validate_every must be an int in \[0, inf\)"):
         _tiny(validate_every=-1)
+    with pytest.raises(ValueError, match=r"run.stop_success must be in \[0.99, 1\]"):
+        _tiny(validate_every=1, stop_success=0.95)
+    with pytest.raises(ValueError, match=r"run.confirm_episodes must be an int in \[0, inf\)"):
+        _tiny(validate_every=1, confirm_episodes=-1)
 
 
 def test_validation_success_is_the_evaluators_on_the_validation_key():
     """One evaluator: the in-training validation scores what `lfjax.evaluate` scores on the same key."""
-    policy = lfjax.load_policy(ROOT / "results" / "runs" / "pqn" / "seed0")
+    policy = lfjax.load_policy(ROOT / "results" / "runs" / "pqn_budget" / "seed0")
     cfg = load_config(ROOT / "configs" / "pqn.yaml")
     cfg = replace(cfg, env=policy.env_config, run=replace(cfg.run, validate_every=1, validate_episodes=24))
     v = validator.Validator(cfg, policy.network)
@@ -175,3 +186,30 @@ def test_validation_is_due_every_k_chunks_once_training_succeeds_and_always_at_t
     assert [validator.due(cfg, c, False, high) for c in (1, 2, 3, 4)] == [False, True, False, True]
     assert not validator.due(cfg, 2, False, low) and validator.due(cfg, 3, True, low)
     assert not validator.due(_tiny(), 2, True, high)  # validate_every = 0: never
+
+
+def test_a_pass_is_confirmed_on_other_episodes_before_a_member_stops(tmp_path, monkeypatch):
+    """With run.confirm_episodes, member 0's first pass (chunk 2) fails its confirmation: it trains on and stops
+    at chunk 4, where both sets pass; member 1 never passes. The played confirmation is replaced by a script."""
+    screen = np.full((2, CHUNKS + 1, 2), 0.5, np.float32)
+    screen[0, 2], screen[0, 4] = (1.0, 1.0), (1.0, 0.998)
+    confirm = np.zeros((2, CHUNKS + 1, 2), np.float32)
+    confirm[0, 2], confirm[0, 4] = (1.0, 0.98), (1.0, 1.0)
+    calls = []
+    monkeypatch.setattr(validator.Validator, "success", lambda self, p, chunk, member: jnp.asarray(screen)[member, chunk])
+
+    def confirmation(self, p, chunk, member):
+        calls.append(1)  # traced once per compiled branch
+        return jnp.asarray(confirm)[member, chunk]
+
+    monkeypatch.setattr(validator.Validator, "confirmation", confirmation)
+    validator.programs.cache_clear()
+    try:
+        cfg = _tiny(validate_every=1, stop_when_solved=True, confirm_episodes=8, stop_success=0.996)
+        experiment.run_experiment(cfg, [0, 1], tmp_path / "run", progress=False)
+    finally:
+        validator.programs.cache_clear()
+    s0, s1 = (json.loads((tmp_path / "run" / f"seed{k}" / "summary.json").read_text()) for k in (0, 1))
+    assert s0["validation"]["solved"]["chunk"] == 4 and s0["env_steps"] == 4 * 64 * 64
+    assert s0["validation"]["best"]["chunk"] == 4 and s0["validation"]["best"]["passed"] is True
+    assert s1["validation"]["solved"] is None and s1["env_steps"] == CHUNKS * 64 * 64 and calls
