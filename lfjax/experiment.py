@@ -5,10 +5,10 @@ of the whole carry, resume and signals.
 
 Only at chunk boundaries does anything come back to the host: per-chunk metrics (one JSONL line per seed),
 the progress bar, every `run.validate_every` chunks a compiled validation of every member that keeps its best
-parameters and can stop it (`lfjax.validator`), and every `checkpoint_every` chunks a checkpoint. SIGTERM/SIGINT finish the running
-chunk, save, and exit cleanly; a SIGKILL loses at most the chunks since the last checkpoint. Resuming
-replays nothing: the restored carry goes into the same compiled program, so a resumed run ends
-bit-identical to an uninterrupted one on the same machine.
+parameters and can stop it (`lfjax.validator`), and every `checkpoint_every` chunks a checkpoint.
+SIGTERM/SIGINT finish the running chunk, save, and exit cleanly; a SIGKILL loses at most the chunks since the
+last checkpoint. Resuming replays nothing: the restored carry (and validation state) goes into the same compiled
+program, so a resumed run ends bit-identical to an uninterrupted one on the same machine.
 
 Canonical execution shape: the run's seed list. Several seeds run as one vmapped program; a single seed runs
 the unbatched program (no vmap: a [1, ...] batch makes XLA's CPU matmuls ≈1.5× slower and turns the warm-up

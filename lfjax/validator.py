@@ -218,5 +218,5 @@ def summary(state: ValidationState, i: int, config: TrainConfig, budget_metric: 
     return out
 
 
-__all__ = ["VALIDATION_FIELDS", "ValidationState", "Validator", "better", "due", "init_state", "Programs", "programs", "record", "summary", "validate",
-           "validation_keys"]
+__all__ = ["VALIDATION_FIELDS", "Programs", "ValidationState", "Validator", "better", "due", "init_state", "programs",
+           "record", "summary", "validate", "validation_keys"]

@@ -36,9 +36,9 @@ PAPER_GROUP, PQN_GROUP = "paper protocol", "PQN"
 # each row beside its diagnostics and redraw, then the PQN rows, each beside its retrain with snapshots.
 ROW_ORDER = ["full", "full_snapshots", "full_beta1", "full_lr_quarter", "no_dueling", "no_dueling_beta1", "no_per",
              "no_stacking", "no_golden_ratio", "vanilla_dqn", "vanilla_dqn_no_layernorm", "no_layernorm",
-             "no_curriculum", "full_goal_target"] + [r for v in ("pqn", "pqn_no_stacking", "pqn_uniform_actions",
-                                                               "pqn_plain_head", "pqn_no_layernorm", "pqn_curriculum")
-                                                     for r in (v, f"{v}_snapshots")]
+             "no_curriculum", "full_goal_target", "pqn", "pqn_budget", "pqn_snapshots"] + [
+    r for v in ("pqn_no_stacking", "pqn_uniform_actions", "pqn_plain_head", "pqn_no_layernorm", "pqn_curriculum")
+    for r in (v, f"{v}_snapshots")]
 # Footnotes of Table 2. Diagnostics: protocol runs that test an explanation of a paper row.
 DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule what breaks it?",
               "full_lr_quarter": "Full with Adam's lr at a quarter (1.25e-4), as Schaul et al. ran PER: is it the β "
@@ -50,12 +50,15 @@ DIAGNOSTIC = {"full_beta1": "PER with β = 1 throughout: is Full's β schedule w
 REDRAWN = {"full_snapshots": "Full retrained: a second draw of 5 seeds on the AMD machine with a policy snapshot "
                              "every 10 chunks (configs/full.yaml with --snapshot-every 10)"}
 # The "changes" column of the PQN block (configs/pqn*.yaml: the paper's ablations under the second learner).
-PQN_ABLATES = {"pqn": "–", "pqn_no_stacking": "No Stacking (1 frame)",
+PQN_ABLATES = {"pqn": "– (validated every chunk, the best kept, stopped once solved)",
+               "pqn_budget": "the same training to the budget, the last step kept (the default before validation)",
+               "pqn_no_stacking": "No Stacking (1 frame)",
                "pqn_uniform_actions": "No Golden Ratio (uniform table)", "pqn_plain_head": "No Dueling (plain head)",
                "pqn_no_layernorm": "no LayerNorm", "pqn_curriculum": "the paper's curriculum added"}
 # Each row retrained as 5 vmapped seeds on the AMD machine with a snapshot every 20 rollouts, to score it over its last snapshots.
 RETRAINED = " (retrained: 5 vmapped seeds on the AMD machine, a snapshot every 20 rollouts)"
-PQN_ABLATES |= {f"{v}_snapshots": ("–" if v == "pqn" else a) + RETRAINED for v, a in list(PQN_ABLATES.items())}
+PQN_ABLATES |= {f"{v}_snapshots": ("the pqn_budget recipe" if v == "pqn" else a) + RETRAINED
+                for v, a in list(PQN_ABLATES.items()) if v != "pqn_budget"}
 # A run no shipped config describes (a validation-selected copy, scripts/select_policy.py) is one of ours.
 UNCONFIGURED = ("{name} (ours)", "ours")
 CONTROLLERS = ("waypoint", "apf", "random")
