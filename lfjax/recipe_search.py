@@ -107,9 +107,11 @@ def figure(rows: list[dict], path: Path) -> Path:
         colour = "tab:orange" if r.get("measured") else ("tab:blue" if y == 1 else "tab:gray")
         ax.scatter(x, y, color=colour)
         ax.annotate(r["name"], (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
-    ax.set_xlabel("median training seconds to solved (blue, grey: estimated from env steps; orange: measured)")
+    ax.set_xlabel("median training s to solved (blue, grey: from env steps; orange: measured)")
     ax.set_ylabel("share of seeds validated solved")
     ax.set_ylim(-0.05, 1.1)
+    lo, hi = ax.get_xlim()
+    ax.set_xlim(lo, hi + 0.25 * (hi - lo))  # room for the labels on the right
     ax.grid(alpha=0.3)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

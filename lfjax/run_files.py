@@ -21,6 +21,7 @@ from lfjax.config import TrainConfig
 from lfjax.monitor import LOG_FILE, pack_log, read_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
 from lfjax.provenance import stamp
+from lfjax.validator import summary as validation_summary
 
 RUN_FILE = "run.json"
 CONFIG_FILE = "config.yaml"
@@ -128,8 +129,6 @@ def export(out_dir: Path, rows: list[Member], learner: Any, carry: Any, config: 
     """Write each member's policy file and a summary (process 0 of several: `carry` is gathered). With
     validation (`vstate`, `lfjax.validator`) the policy is the member's best validated parameters and the final
     ones go to `policy_last.msgpack`; without, the final parameters."""
-    from lfjax.validator import summary as validation_summary
-
     network = learner.network
     env_steps = int(np.min(np.asarray(carry.env_steps))) - steps_before
     for i, m in enumerate(rows if distributed.is_primary() else ()):

@@ -23,10 +23,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="JSON output")
     ap.add_argument("--figure", default=None, help="the Pareto figure (PNG)")
     ap.add_argument("--solve", default=None, help="a scripts/bench_solve.py file drawn beside the candidates")
+    ap.add_argument("--redraw", action="store_true", help="only draw --figure from the --out file already written")
     args = ap.parse_args(argv)
 
     from lfjax import recipe_search as rs
     from lfjax.provenance import command_line, stamp
+
+    if args.redraw:
+        data = json.loads(Path(args.out).read_text())
+        rs.figure(data["candidates"] + ([data["measured"]] if "measured" in data else []), Path(args.figure))
+        return 0
 
     runs = [Path(r) for r in args.runs if (Path(r) / "run.json").is_file()]
     done = [r for r in runs if all((r / f"seed{s}" / "summary.json").is_file()

@@ -31,7 +31,7 @@ EVALUATE = "python scripts/evaluate.py --policy results/runs/pqn/seed0 --geometr
 def _timed(cmd: str, env: dict | None = None) -> tuple[float, int, str]:
     t = time.perf_counter()
     res = subprocess.run(["bash", "-c", cmd], cwd=ROOT, env=env, capture_output=True, text=True)
-    return time.perf_counter() - t, res.returncode, (res.stdout + res.stderr)[-400:]
+    return time.perf_counter() - t, res.returncode, (res.stdout + res.stderr)[-4000:]
 
 
 def time_install() -> dict:
@@ -49,7 +49,8 @@ def time_tests(warm: bool) -> dict:
             env["JAX_COMPILATION_CACHE_DIR"] = d  # a cold cache, as on a fresh clone
         wall, rc, tail = _timed(TESTS, env)
     return {"command": TESTS, "wall_s": round(wall, 1), "minutes": round(wall / 60, 1), "returncode": rc,
-            "jax_cache": "warm" if warm else "cold", "summary": tail.strip().splitlines()[-1] if tail.strip() else ""}
+            "jax_cache": "warm" if warm else "cold", "summary": tail.strip().splitlines()[-1] if tail.strip() else "",
+            "failed": [ln for ln in tail.splitlines() if ln.startswith(("FAILED", "ERROR"))]}
 
 
 def time_print_config() -> dict:

@@ -43,8 +43,16 @@ def test_variants_differ_from_paper_only_where_named():
         assert changed == fields, (name, changed)
 
 
-def test_pqn_ablations_differ_from_pqn_only_where_named():
-    pqn = to_dict(load_config("configs/pqn.yaml"))
+def test_the_default_trains_what_the_recipe_before_validation_trains():
+    """configs/pqn.yaml is configs/pqn_budget.yaml validated and stopped: every other field is the same."""
+    diff = config_diff(to_dict(load_config("configs/pqn_budget.yaml")), to_dict(load_config("configs/pqn.yaml")))
+    validation = {"run.validate_every", "run.validate_episodes", "run.validate_min_success", "run.stop_when_solved",
+                  "run.stop_success", "run.confirm_episodes"}
+    assert {d.split(":")[0] for d in diff} - {"run.name", "run.label"} == validation
+
+
+def test_pqn_ablations_differ_from_their_recipe_only_where_named():
+    pqn = to_dict(load_config("configs/pqn_budget.yaml"))  # the recipe they were measured with
     expect = {"pqn_no_stacking": {"frame_stack"},
               "pqn_uniform_actions": {"env.action_table"}, "pqn_plain_head": {"agent.dueling"},
               "pqn_no_layernorm": {"agent.layer_norm"},
