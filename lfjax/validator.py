@@ -1,8 +1,10 @@
 """Validation inside training, for every learner: every `run.validate_every` chunks each member's greedy
 policy plays `run.validate_episodes` episodes on each of the solved geometries (Hard and fresh), on the
 validation key, and the member's best parameters so far are kept (`ValidationState`, checkpointed with the
-carry). `run.stop_when_solved` freezes a member (its carry's `finished`) once a validation reaches
-`run.stop_success` (at least the solved standard, 99%) on both geometries; the others train on in the same program.
+carry). A validation passes when both rates reach `run.stop_success` (at least the solved standard, 99%) and,
+with `run.confirm_episodes`, a second set of other episodes reaches it too (played only after a pass on the
+first: a pass on a lucky draw is not taken). `run.stop_when_solved` freezes a member (its carry's `finished`) at
+its first pass; the others train on in the same program.
 
     v = Validator(config, learner.network)        # one member's pure pieces; the host loop lifts them to [M]
     vstate = v.init(params)                       # best = the initial parameters, success −1
@@ -10,8 +12,9 @@ carry). `run.stop_when_solved` freezes a member (its carry's `finished`) once a 
 
 The validation episodes are the same at every validation (a fixed validation set: two validations of one
 member differ only by its parameters), drawn from `lfjax.evaluate.VALIDATION_KEY` (never the evaluation key
-or the clean key; `validation_keys`). "Best" is the highest lowest-geometry success, ties broken by the
-higher mean, then by the earlier validation. Every choice is made on device with `jnp.where`, so a kept
+or the clean key; `validation_keys`). "Best" is a pass before any validation that did not pass, then the
+highest lowest-geometry success on the first set, ties broken by the higher mean, then by the earlier
+validation. Every choice is made on device with `jnp.where`, so a kept
 parameter is a bit-exact copy and a resume is bit-identical.
 """
 
@@ -48,16 +51,17 @@ class ValidationState:
     best_chunk: jax.Array  # [] int32 chunk of the best validation (0: none yet)
     best_progress: jax.Array  # [] int32 the learner's budget metric (env steps, episodes) at the best
     last_success: jax.Array  # [G] float32 at the latest validation
-    solved: jax.Array  # [] bool: some validation reached run.stop_success on every geometry
+    solved: jax.Array  # [] bool: some validation passed (run.stop_success on every geometry, confirmed)
     solved_chunk: jax.Array  # [] int32 the first such chunk (0: not solved)
     solved_progress: jax.Array  # [] int32 the budget metric then
     count: jax.Array  # [] int32 validations so far
 
 
-def validation_keys(num_geometries: int = len(SOLVED_GEOMETRIES)) -> list[jax.Array]:
-    """The key of each solved geometry's validation episodes (the fold of `VALIDATION_KEY` by its index)."""
+def validation_keys(num_sets: int = len(SOLVED_GEOMETRIES)) -> list[jax.Array]:
+    """The keys of the validation episodes: `VALIDATION_KEY` folded by 0..n−1 (the validation set: one per solved
+    geometry; the next as many: the confirmation set)."""
     root = jax.random.PRNGKey(VALIDATION_KEY)
-    return [jax.random.fold_in(root, i) for i in range(num_geometries)]
+    return [jax.random.fold_in(root, i) for i in range(num_sets)]
 
 
 def better(success: jax.Array, passed: jax.Array, best: jax.Array, best_passed: jax.Array) -> jax.Array:

@@ -213,3 +213,21 @@ def test_a_pass_is_confirmed_on_other_episodes_before_a_member_stops(tmp_path, m
     assert s0["validation"]["solved"]["chunk"] == 4 and s0["env_steps"] == 4 * 64 * 64
     assert s0["validation"]["best"]["chunk"] == 4 and s0["validation"]["best"]["passed"] is True
     assert s1["validation"]["solved"] is None and s1["env_steps"] == CHUNKS * 64 * 64 and calls
+
+
+def test_the_dqn_learner_validates_and_stops_the_same_way(tmp_path, monkeypatch):
+    """Every learner: the DQN (budget in episodes) keeps its best and stops on the same scripted history."""
+    table = np.full((2, 64, 2), 0.2, np.float32)
+    table[0, 2:] = 1.0  # member 0 passes from chunk 2 on
+    monkeypatch.setattr(validator.Validator, "success", lambda self, p, chunk, member: jnp.asarray(table)[member, chunk])
+    validator.programs.cache_clear()
+    try:
+        smoke = load_config(ROOT / "configs" / "smoke.yaml")
+        cfg = replace(smoke, run=replace(smoke.run, validate_every=1, stop_when_solved=True))
+        res = experiment.run_experiment(cfg, [0, 1], tmp_path / "run", progress=False)
+    finally:
+        validator.programs.cache_clear()
+    s0, s1 = (json.loads((tmp_path / "run" / f"seed{k}" / "summary.json").read_text()) for k in (0, 1))
+    assert res.status == "finished" and s0["validation"]["solved"]["chunk"] == 2 and "episodes" in s0["validation"]["best"]
+    assert s0["episodes"] < s1["episodes"] and s1["episodes"] >= cfg.episodes  # frozen early; the other to its budget
+    assert s0["params_sha256"] == s0["params_sha256_last"]
