@@ -262,14 +262,29 @@ class Gate:
         self.paused = True
         self.on_resume = on_resume
         self.resumes = 0
+        self.estopped = False
+
+    @property
+    def off_status(self) -> str:
+        """What a tick that may not drive reports: the latched e-stop, or plain disabled."""
+        return "e-stop (latched until reset)" if self.estopped else "disabled"
 
     def set_enabled(self, flag: bool) -> bool:
-        """→ whether the state changed."""
+        """→ whether the state changed (enabling is refused while the e-stop is latched)."""
+        if flag and self.estopped:
+            return False
         changed = bool(flag) != self.enabled
         self.enabled = bool(flag)
         return changed
 
+    def emergency_stop(self) -> bool:
+        """Latch the e-stop: disabled until `reset` (and an enable after it) → whether it was not latched before."""
+        changed = not self.estopped
+        self.estopped, self.enabled, self.paused = True, False, True
+        return changed
+
     def reset(self) -> None:
+        self.estopped = False
         self.paused = True
         if self.shield is not None:
             self.shield.reset()

@@ -133,7 +133,7 @@ class FollowerCore:
                    or (self.inputs.problem("scan", now) if self.use_scan else None))
         gate = self.gate
         if not gate.enabled:
-            return gate.stop("disabled" + (f" ({problem})" if problem else " (inputs ready)"))
+            return gate.stop(gate.off_status + (f" ({problem})" if problem else " (inputs ready)"))
         if problem:
             return gate.stop(problem, warn=True)
         leader = in_frame(self.inputs.get("leader_pose"), self.odom_frame, None, "", lookup,
@@ -163,14 +163,12 @@ def node_class(ros: Any = None) -> type:
             self.core = FollowerCore(law_from_parameters(p), p, make_shield(p, SafetyShield, ShieldConfig))
             qos = self.sensor_qos()
             if p["leader_source"] == "pose":
-                self.create_subscription(ros.PoseStamped, "leader_pose",
-                                         lambda m: self.core.on_leader_pose(m, self.now()), qos)
+                self.subscribe(ros.PoseStamped, "leader_pose", self.core.on_leader_pose, qos)
             else:
-                self.create_subscription(ros.Odometry, "leader_odom", lambda m: self.core.on_leader_odom(m, self.now()),
-                                         qos)
-            self.create_subscription(ros.Odometry, "odom", lambda m: self.core.on_odom(m, self.now()), qos)
+                self.subscribe(ros.Odometry, "leader_odom", self.core.on_leader_odom, qos)
+            self.subscribe(ros.Odometry, "odom", self.core.on_odom, qos)
             if self.core.use_scan:
-                self.create_subscription(ros.LaserScan, "scan", lambda m: self.core.on_scan(m, self.now()), qos)
+                self.subscribe(ros.LaserScan, "scan", self.core.on_scan, qos)
             self.pose_pub = self.create_publisher(ros.PoseStamped, "pose", 10)
             self.start()
 

@@ -50,6 +50,7 @@ def leader_defaults() -> dict[str, Any]:
     """The leader's own parameters and their defaults (the shared ones are `ros.COMMON_DEFAULTS`)."""
     return {
         "policy_dir": "", "backend": "numpy", **MISSION_DEFAULTS,
+        "tick_on": "timer",  # timer: a control step every 0.1 s; scan: one per scan (a 10 Hz LiDAR), the freshest
         "odom_origin": [0.0, 0.0, 0.0],  # [x, y, θ]: odom_frame's pose in the mission frame
         "scan_angle_offset": 0.0,  # rad, added to the scan's angles (a LiDAR mounted rotated)
         **shield_parameters(ShieldConfig, v_max=LEADER_V_MAX, omega_max=LEADER_OMEGA_MAX, dt=CONTROL_PERIOD),
@@ -135,7 +136,7 @@ class LeaderCore:
                    or (self.inputs.problem("odom_twist", now) if needs_twist else None))
         gate = self.gate
         if not gate.enabled:
-            return gate.stop("disabled" + (f" ({problem})" if problem else " (inputs ready)"))
+            return gate.stop(gate.off_status + (f" ({problem})" if problem else " (inputs ready)"))
         if self.arrived:
             return gate.stop("arrived (latched until reset)")
         if problem:
@@ -171,15 +172,21 @@ def node_class(ros: Any = None) -> type:
             p = self.params
             if not p["policy_dir"]:
                 raise ValueError("set the policy_dir parameter to an exported policy folder")
+            if p["tick_on"] not in ("timer", "scan"):
+                raise ValueError(f"tick_on must be 'timer' or 'scan', got {p['tick_on']!r}")
             policy = LeaderPolicy.load(str(p["policy_dir"]), backend=str(p["backend"]))
             self.core = LeaderCore(policy, mission_from_parameters(p), p, make_shield(p, SafetyShield, ShieldConfig))
             qos = self.sensor_qos()
-            self.create_subscription(ros.LaserScan, "scan", lambda m: self.core.on_scan(m, self.now()), qos)
-            self.create_subscription(ros.Odometry, "odom", lambda m: self.core.on_odom(m, self.now()), qos)
-            self.create_subscription(ros.PoseStamped, "follower_pose", lambda m: self.core.on_follower(m, self.now()),
-                                     qos)
+            self.subscribe(ros.LaserScan, "scan", self.on_scan, qos)
+            self.subscribe(ros.Odometry, "odom", self.core.on_odom, qos)
+            self.subscribe(ros.PoseStamped, "follower_pose", self.core.on_follower, qos)
             self.pose_pub = self.create_publisher(ros.PoseStamped, "leader_pose", 10)
             self.start()
+
+        def on_scan(self, msg: Any, now: float) -> None:
+            self.core.on_scan(msg, now)
+            if self.params["tick_on"] == "scan":
+                self.on_tick()
 
     return LeaderNode
 

@@ -1,15 +1,18 @@
-"""The one place that imports ROS: rclpy, the message and service types, tf2_ros; and the node shell both
-nodes share (parameters, cmd_vel publisher, `enable` topic, `reset` service, TF lookups, status logs).
+"""The one place that chooses the middleware and imports it: rclpy (with the message and service types and
+tf2_ros) when it is installed, else Cyclone DDS directly (`lfjax_ros2.dds`, ROS 2's wire without ROS 2); and
+the node shell both nodes share (parameters, cmd_vel publisher, `enable` and `estop` topics, `reset` service,
+`status`, TF lookups, status logs, the optional `record`ing of every message in and out as an MCAP bag).
 
 `load()` imports everything and returns it as one namespace; the node classes are built from that namespace
-(`leader.node_class(ros)`), so the tests build them on stand-in modules and no other module of the package
-imports ROS.
+(`leader.node_class(ros)`), so the tests build them on stand-in modules or on the DDS layer, and no other module
+of the package imports a middleware. `LFJAX_ROS2_MIDDLEWARE` (`auto`, `rclpy`, `cyclonedds`) forces a choice.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+import os
+from collections.abc import Callable, Mapping
 from types import SimpleNamespace
 from typing import Any
 
@@ -26,30 +29,56 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "use_stamped": True,  # cmd_vel as geometry_msgs/TwistStamped (false: Twist)
     "start_enabled": False,  # drive only after `enable` (std_msgs/Bool true) arrives
     "warn_period": 2.0,  # s between repeated warnings of a persisting fault
+    "record": "",  # an .mcap path: every message the node takes in and publishes, as a ROS 2 bag (empty: none)
 }
 
+MIDDLEWARES = ("auto", "rclpy", "cyclonedds")
 
-def load() -> SimpleNamespace:
+
+def load(middleware: str | None = None) -> SimpleNamespace:
+    """The middleware's namespace: rclpy's when `middleware` (default `$LFJAX_ROS2_MIDDLEWARE`, else `auto`) is
+    `rclpy`, or `auto` and rclpy imports; Cyclone DDS's (`lfjax_ros2.dds`) when it is `cyclonedds`, or `auto`
+    without rclpy."""
+    choice = middleware or os.environ.get("LFJAX_ROS2_MIDDLEWARE") or "auto"
+    if choice not in MIDDLEWARES:
+        raise ValueError(f"LFJAX_ROS2_MIDDLEWARE must be one of {MIDDLEWARES}, got {choice!r}")
+    if choice != "cyclonedds":
+        try:
+            return load_rclpy()
+        except ImportError:
+            if choice == "rclpy":
+                raise
+    try:
+        from lfjax_ros2 import dds
+    except ImportError as err:
+        raise ImportError("neither rclpy nor cyclonedds is installed: source a ROS 2 install, or "
+                          'pip install "./runtime/ros2[dds]"') from err
+    return dds.load()
+
+
+def load_rclpy() -> SimpleNamespace:
     """Import rclpy, the message and service types and tf2_ros (None when it is not installed)."""
     import rclpy
     from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
     from nav_msgs.msg import Odometry
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
     from rclpy.time import Time
     from sensor_msgs.msg import LaserScan
-    from std_msgs.msg import Bool
+    from std_msgs.msg import Bool, String
     from std_srvs.srv import Trigger
 
     try:
         import tf2_ros
     except ImportError:
         tf2_ros = None
-    return SimpleNamespace(rclpy=rclpy, Node=Node, Time=Time, qos_profile_sensor_data=qos_profile_sensor_data,
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return SimpleNamespace(middleware="rclpy", rclpy=rclpy, Node=Node, Time=Time,
+                           qos_profile_sensor_data=qos_profile_sensor_data, qos_latched=latched,
                            ParameterDescriptor=ParameterDescriptor, PoseStamped=PoseStamped, Twist=Twist,
                            TwistStamped=TwistStamped, Odometry=Odometry, LaserScan=LaserScan, Bool=Bool,
-                           Trigger=Trigger, tf2_ros=tf2_ros)
+                           String=String, Trigger=Trigger, tf2_ros=tf2_ros)
 
 
 def base_node_class(ros: SimpleNamespace) -> type:
@@ -67,7 +96,9 @@ def base_node_class(ros: SimpleNamespace) -> type:
             self.params = {key: self.get_parameter(key).value for key in {**COMMON_DEFAULTS, **defaults}}
             self.report = StatusReport(float(self.params["warn_period"]))
             self.stamped = bool(self.params["use_stamped"])
+            self.recorder = _recorder(str(self.params["record"]))
             self.cmd_pub = self.create_publisher(ros.TwistStamped if self.stamped else ros.Twist, "cmd_vel", 10)
+            self.status_pub = self.create_publisher(ros.String, "status", ros.qos_latched)  # latched: late joiners see it
             self.pose_pub = None
             self.tf_buffer = self.tf_listener = None
             if self.params["use_tf"]:
@@ -77,14 +108,44 @@ def base_node_class(ros: SimpleNamespace) -> type:
                     self.tf_buffer = ros.tf2_ros.Buffer()
                     self.tf_listener = ros.tf2_ros.TransformListener(self.tf_buffer, self)
             self.last_decision: Decision | None = None
+            self.last_status: str | None = None
+            self.last_tick = -math.inf
 
         def start(self) -> None:
-            """Subscribe `enable`, offer `reset`, start the control timer (after the subclass built `core`)."""
-            self.create_subscription(self.ros.Bool, "enable", self.on_enable, 10)
+            """Subscribe `enable` and `estop`, offer `reset`, start the control timer (after the subclass built
+            `core`)."""
+            self.subscribe(self.ros.Bool, "enable", self.on_enable, 10)
+            self.subscribe(self.ros.Bool, "estop", self.on_estop, 10)
             self.create_service(self.ros.Trigger, "reset", self.on_reset)
-            self.timer = self.create_timer(CONTROL_PERIOD, self.on_tick)
-            self.get_logger().info("started " + ("enabled" if self.core.gate.enabled else
-                                                 "disabled: publish std_msgs/Bool true on 'enable' to drive"))
+            self.timer = self.create_timer(CONTROL_PERIOD, self.on_timer)
+            self.get_logger().info(f"started on {self.ros.middleware}, " + (
+                "enabled" if self.core.gate.enabled else "disabled: publish std_msgs/Bool true on 'enable' to drive"))
+
+        def subscribe(self, msg_type: type, topic: str, handler: Callable[[Any, float], Any], qos: Any) -> Any:
+            """A subscription whose messages go to `handler(msg, now)`, recorded first when `record` is set."""
+            name = self.topic_name(topic) if self.recorder is not None else topic
+
+            def callback(msg: Any) -> None:
+                now = self.now()
+                if self.recorder is not None:
+                    self.recorder.write_message(name, msg, int(now * 1e9))
+                handler(msg, now)
+
+            return self.create_subscription(msg_type, topic, callback, qos)
+
+        def send(self, publisher: Any, msg: Any) -> None:
+            """Publish, recording the message when `record` is set."""
+            if self.recorder is not None:
+                self.recorder.write_message(self.topic_name(str(getattr(publisher, "topic_name", ""))), msg,
+                                            int(self.now() * 1e9))
+            publisher.publish(msg)
+
+        def topic_name(self, topic: str) -> str:
+            """The fully resolved name of a topic (rclpy's or the DDS layer's resolution; as given otherwise)."""
+            for attr in ("resolve_topic_name", "resolve"):
+                if hasattr(self, attr):
+                    return getattr(self, attr)(topic)
+            return topic
 
         def now(self) -> float:
             return self.get_clock().now().nanoseconds * 1e-9
@@ -106,9 +167,20 @@ def base_node_class(ros: SimpleNamespace) -> type:
         def own_tf(self) -> Sample | None:
             return self.lookup(str(self.params["odom_frame"]), str(self.params["base_frame"]))
 
-        def on_enable(self, msg: Any) -> None:
-            if self.core.gate.set_enabled(bool(msg.data)):
+        def on_enable(self, msg: Any, now: float | None = None) -> None:
+            gate = self.core.gate
+            if bool(msg.data) and gate.estopped:
+                self.get_logger().warning("enable refused: the e-stop is latched until reset")
+            elif gate.set_enabled(bool(msg.data)):
                 self.get_logger().info("enabled" if msg.data else "disabled")
+                if not msg.data:
+                    self.publish_command(0.0, 0.0)  # at once, not at the next tick
+
+        def on_estop(self, msg: Any, now: float | None = None) -> None:
+            """`estop` true: stop at once and stay stopped (disabled) until `reset`; false does not release it."""
+            if bool(msg.data) and self.core.gate.emergency_stop():
+                self.publish_command(0.0, 0.0)
+                self.get_logger().warning("e-stop: stopped, latched until reset (then enable again)")
 
         def on_reset(self, request: Any, response: Any) -> Any:
             self.core.reset()
@@ -118,21 +190,33 @@ def base_node_class(ros: SimpleNamespace) -> type:
             self.get_logger().info(response.message)
             return response
 
+        def on_timer(self) -> None:
+            """The 10 Hz timer: a control tick, except while scans trigger them (`tick_on: scan`) and keep coming."""
+            if self.params.get("tick_on") == "scan" and self.now() - self.last_tick < 1.5 * CONTROL_PERIOD:
+                return
+            self.on_tick()
+
         def on_tick(self) -> None:
             now = self.now()
+            self.last_tick = now
             try:
                 decision = self.core.tick(now, self.own_tf(), self.lookup)
             except Exception as err:  # never leave the last command standing
                 decision = self.core.gate.stop(f"stopped: {type(err).__name__}: {err}", warn=True)
             self.last_decision = decision
             self.publish_command(decision.v, decision.omega)
+            if decision.status != self.last_status:
+                self.last_status = decision.status
+                status = self.ros.String()
+                status.data = decision.status
+                self.send(self.status_pub, status)
             pose = getattr(self.core, "pose", None)
             if self.pose_pub is not None and pose is not None:
                 msg = self.ros.PoseStamped()
                 msg.header.stamp = _stamp_msg(msg.header.stamp, pose.stamp)
                 msg.header.frame_id = pose.frame_id or str(self.params["odom_frame"])
                 fill_pose(msg.pose, pose.value)
-                self.pose_pub.publish(msg)
+                self.send(self.pose_pub, msg)
             line = self.report(decision, now)
             if line is not None:
                 level, text = line
@@ -146,9 +230,23 @@ def base_node_class(ros: SimpleNamespace) -> type:
                 fill_twist(msg.twist, v, omega)
             else:
                 msg = fill_twist(self.ros.Twist(), v, omega)
-            self.cmd_pub.publish(msg)
+            self.send(self.cmd_pub, msg)
+
+        def destroy_node(self) -> None:
+            if self.recorder is not None:
+                self.recorder.close()
+            super().destroy_node()
 
     return ControlNode
+
+
+def _recorder(path: str) -> Any:
+    """The node's bag writer (`record` parameter), or None when it is empty."""
+    if not path:
+        return None
+    from lfjax_runtime.bag import BagWriter
+
+    return BagWriter(path)
 
 
 def _stamp_msg(stamp: Any, seconds: float) -> Any:

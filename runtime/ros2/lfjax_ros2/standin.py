@@ -133,6 +133,11 @@ class Bool:
 
 
 @dataclasses.dataclass
+class String:
+    data: str = ""
+
+
+@dataclasses.dataclass
 class Transform:
     translation: Vector3 = dataclasses.field(default_factory=Vector3)
     rotation: Quaternion = dataclasses.field(default_factory=Quaternion)
@@ -163,6 +168,15 @@ class Trigger:  # std_srvs/Trigger
 class ReliabilityPolicy(enum.Enum):
     RELIABLE = 1
     BEST_EFFORT = 2
+
+
+class DurabilityPolicy(enum.Enum):
+    TRANSIENT_LOCAL = 1
+    VOLATILE = 2
+
+
+class QoSProfile(SimpleNamespace):  # rclpy.qos.QoSProfile(depth=..., reliability=..., durability=...)
+    pass
 
 
 QOS_SENSOR_DATA = SimpleNamespace(reliability=ReliabilityPolicy.BEST_EFFORT, depth=5)
@@ -312,7 +326,8 @@ def modules() -> dict[str, ModuleType]:
     mods = {
         "rclpy": _module("rclpy", init=lambda args=None: None, spin=lambda node: None, try_shutdown=lambda: None),
         "rclpy.node": _module("rclpy.node", Node=Node),
-        "rclpy.qos": _module("rclpy.qos", qos_profile_sensor_data=QOS_SENSOR_DATA, ReliabilityPolicy=ReliabilityPolicy),
+        "rclpy.qos": _module("rclpy.qos", qos_profile_sensor_data=QOS_SENSOR_DATA, ReliabilityPolicy=ReliabilityPolicy,
+                             DurabilityPolicy=DurabilityPolicy, QoSProfile=QoSProfile),
         "rclpy.time": _module("rclpy.time", Time=lambda *a, **k: SimpleNamespace(nanoseconds=0)),
         "rclpy.parameter": _module("rclpy.parameter", Parameter=Parameter),
         "rcl_interfaces": _module("rcl_interfaces"),
@@ -328,7 +343,7 @@ def modules() -> dict[str, ModuleType]:
         "sensor_msgs": _module("sensor_msgs"),
         "sensor_msgs.msg": _module("sensor_msgs.msg", LaserScan=LaserScan),
         "std_msgs": _module("std_msgs"),
-        "std_msgs.msg": _module("std_msgs.msg", Bool=Bool, Header=Header),
+        "std_msgs.msg": _module("std_msgs.msg", Bool=Bool, String=String, Header=Header),
         "std_srvs": _module("std_srvs"),
         "std_srvs.srv": _module("std_srvs.srv", Trigger=Trigger),
         "tf2_ros": _module("tf2_ros", Buffer=Buffer, TransformListener=TransformListener,
