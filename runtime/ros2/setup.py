@@ -16,6 +16,9 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],  # numpy comes from python3-numpy; lfjax_runtime from pip (runtime/README.md)
+    # Without ROS 2: `pip install ./runtime "./runtime/ros2[dds]"` runs the nodes on Cyclone DDS (lfjax_ros2.dds);
+    # `record` (an MCAP bag of every message) needs "./runtime[mcap]".
+    extras_require={"dds": ["cyclonedds>=0.10.5"], "record": ["mcap>=1.2", "mcap-ros2-support>=0.5"]},
     zip_safe=True,
     maintainer="lfjax maintainers",
     maintainer_email="lfjax-maintainers@example.com",

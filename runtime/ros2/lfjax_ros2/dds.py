@@ -241,8 +241,8 @@ class Context:
         self.topics: dict[str, Topic] = {}
         self.readers: list[tuple[DataReader, type, Callable[[Any], None]]] = []
         self.timers: list[Timer] = []
+        self.writers: list[DataWriter] = []
         self.shutdown = False
-        self.lock = threading.Lock()
 
     def topic(self, name: str, msg_type: type) -> Topic:
         if name not in self.topics:
@@ -250,7 +250,8 @@ class Context:
         return self.topics[name]
 
     def writer(self, name: str, msg_type: type, qos: QoSProfile | int) -> DataWriter:
-        return DataWriter(self.participant, self.topic(name, msg_type), dds_qos(qos))
+        self.writers.append(DataWriter(self.participant, self.topic(name, msg_type), dds_qos(qos)))
+        return self.writers[-1]
 
     def reader(self, name: str, msg_type: type, qos: QoSProfile | int, callback: Callable[[Any], None]) -> DataReader:
         reader = DataReader(self.participant, self.topic(name, msg_type), dds_qos(qos))
@@ -281,9 +282,17 @@ class Context:
         while not self.shutdown and time.monotonic() < end:
             self.spin_once(min(0.02, max(0.0, end - time.monotonic())))
 
-    def stop(self) -> None:
+    def stop(self, flush: float = 0.2) -> None:
+        """End `spin`; first wait up to `flush` s for reliable readers to acknowledge what was written (a node's
+        last zero command)."""
         self.shutdown = True
         self.guard.set(True)
+        end = time.monotonic() + flush
+        for writer in self.writers:
+            try:
+                writer.wait_for_acks(duration(seconds=max(0.0, end - time.monotonic())))
+            except Exception:  # best effort: a best-effort writer has nothing to wait for
+                pass
 
 
 class Timer:
