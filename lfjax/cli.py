@@ -1,4 +1,5 @@
-"""The `lfjax` command: `lfjax train | evaluate | sweep | launch | export | figures` (`lfjax --help`, `lfjax train --help`).
+"""The `lfjax` command: `lfjax train | evaluate | rollout | sweep | launch | export | figures` (`lfjax --help`,
+`lfjax train --help`).
 
     lfjax train                                        # the default: PQN solves the task (about 2 min on 2 cores)
     lfjax train --config pqn --set pqn.total_env_steps=200000 --print-config
@@ -359,6 +360,8 @@ def _module_main(module: str, argv: list[str]) -> int:
 SUBCOMMANDS = {
     "train": ("train a config for one or more seeds (scripts/run.py)", lambda a: train(a)),
     "evaluate": ("evaluate policies or a controller (scripts/evaluate.py)", lambda a: evaluate(a)),
+    "rollout": ("one episode as a GIF and/or an MCAP ROS 2 bag (scripts/rollout.py)",
+                lambda a: _module_main("lfjax.rollout", a)),
     "export": ("export a policy for lfjax_runtime and ONNX (scripts/export_policy.py)",
                lambda a: _run_script("export_policy.py", a)),
     "launch": ("run `train` as P local processes joined by jax.distributed (lfjax.distributed)",

@@ -5,6 +5,7 @@ committed results of a clone (`results_path`), so notebooks and scripts never de
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
@@ -28,4 +29,15 @@ def results_path(*parts: str) -> Path:
     return base.joinpath(*parts)
 
 
-__all__ = ["repository_root", "results_path"]
+def runtime_importable() -> None:
+    """Make `lfjax_runtime` importable: installed, or the clone's `runtime/` folder."""
+    try:
+        import lfjax_runtime  # noqa: F401
+    except ImportError:
+        root = repository_root()
+        if root is None or not (root / "runtime" / "lfjax_runtime").is_dir():
+            raise ImportError("this needs lfjax_runtime: pip install ./runtime") from None
+        sys.path.insert(0, str(root / "runtime"))
+
+
+__all__ = ["repository_root", "results_path", "runtime_importable"]

@@ -28,8 +28,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "runtime"), str(ROOT / "runtime" / "ros2")]
 
-from lfjax.provenance import git_commit, host_cpu  # noqa: E402
 from lfjax_ros2.probe import Probe, launch  # noqa: E402
+
+from lfjax.provenance import git_commit, host_cpu  # noqa: E402
 
 LEADER, FOLLOWER = (2.0, 1.7, math.pi / 2), (2.0, 0.8, math.pi / 2)
 

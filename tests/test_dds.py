@@ -305,3 +305,31 @@ def test_a_node_killed_and_restarted_picks_up_again(exported, tmp_path):
     finally:
         probe.close()
         _stop(node)
+
+
+def test_pip_only_install_runs_the_leader_on_the_wire(exported, tmp_path):
+    """`pip install ./runtime "./runtime/ros2[dds]"` into a fresh venv (no ROS 2, no JAX): the leader node
+    started with `python -m lfjax_ros2.leader --ros-args ...` drives a probe in another process."""
+    import shutil
+
+    ignore = shutil.ignore_patterns("__pycache__", "build", "*.egg-info")
+    runtime = shutil.copytree(ROOT / "runtime", tmp_path / "runtime", ignore=ignore)
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
+    py = venv / "bin" / "python"
+    pip = subprocess.run([str(py), "-m", "pip", "install", "-q", "-c", str(ROOT / "constraints.txt"), str(runtime),
+                          f"{runtime / 'ros2'}[dds]"], capture_output=True, text=True, timeout=300)
+    assert pip.returncode == 0, pip.stderr[-2000:]
+    dom = domain()
+    script = (f"import importlib.util, math\n"
+              f"assert importlib.util.find_spec('jax') is None and importlib.util.find_spec('rclpy') is None\n"
+              f"from lfjax_ros2.probe import Probe, launch\n"
+              f"node = launch('leader', {dom}, '/leader', policy_dir={str(exported)!r}, start_enabled=True, use_tf=False)\n"
+              f"with Probe({dom}, '/leader') as p:\n"
+              f"    p.drive({LEADER}, {FOLLOWER_BEHIND}, 2.5)\n"
+              f"node.terminate(); node.wait(10)\n"
+              f"print(sum(c[1] > 0.05 for c in p.commands), p.statuses[-1][1])\n")
+    r = subprocess.run([str(py), "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr[-2000:]
+    driving, status = r.stdout.split(maxsplit=1)
+    assert int(driving) >= 10 and status.strip() == "driving", r.stdout

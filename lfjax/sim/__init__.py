@@ -11,23 +11,9 @@ the path when the package is not installed).
 
 from __future__ import annotations
 
-import sys
+from lfjax.resources import runtime_importable
 
-from lfjax.resources import repository_root
-
-
-def _runtime_importable() -> None:
-    """Make `lfjax_runtime` importable: installed, or the clone's `runtime/` folder."""
-    try:
-        import lfjax_runtime  # noqa: F401
-    except ImportError:
-        root = repository_root()
-        if root is None or not (root / "runtime" / "lfjax_runtime").is_dir():
-            raise ImportError("lfjax.sim needs lfjax_runtime: pip install ./runtime") from None
-        sys.path.insert(0, str(root / "runtime"))
-
-
-_runtime_importable()
+runtime_importable()
 
 from lfjax_runtime import LeaderPolicy  # noqa: E402
 

@@ -75,6 +75,10 @@ class BagWriter:
     def write_message(self, topic: str, msg: Any, t_ns: int) -> None:
         self.write(topic, type_of(msg), msg, t_ns)
 
+    def metadata(self, name: str, values: dict[str, str]) -> None:
+        """An MCAP metadata record (string → string): where the recording came from."""
+        self._writer._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})  # the MCAP writer inside
+
     def close(self) -> None:
         if self._file.closed:
             return

@@ -103,7 +103,7 @@ def parse_value(text: str) -> Any:
 
 def _split_list(inner: str) -> list[str]:
     """Split a flow list's items on commas outside quotes."""
-    items, depth, quote, start = [], 0, "", 0
+    items, quote, start = [], "", 0
     for i, ch in enumerate(inner):
         if quote:
             quote = "" if ch == quote else quote

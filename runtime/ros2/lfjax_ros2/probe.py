@@ -49,9 +49,12 @@ def scan_message(ranges: Sequence[float] | float = 3.0, stamp: float | None = No
 
 
 def node_env(domain_id: int, loopback: bool = True) -> dict[str, str]:
-    """The environment of a node process: this checkout's runtime packages importable, the domain, the wire."""
-    here = Path(__file__).resolve().parents[1]
-    paths = [str(here.parent), str(here)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    """The environment of a node process: the domain, the wire, and (run from a clone) the clone's runtime
+    packages importable."""
+    package = Path(__file__).resolve().parents[1]  # runtime/ros2 in a clone
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if (package.parent / "lfjax_runtime").is_dir():
+        paths = [str(package.parent), str(package)] + paths
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "PYTHONPATH": os.pathsep.join(paths),
            "LFJAX_ROS2_MIDDLEWARE": "cyclonedds"}
     if loopback:
