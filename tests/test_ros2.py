@@ -3,8 +3,8 @@ launch modules are put in sys.modules, the nodes are built on them and driven ti
 clock, and what they publish is read back.
 
 Covered: sensor-data QoS for scans; TwistStamped by default, Twist with use_stamped false; no motion until
-enabled, zero when disabled; the reset service; the arrival latch; staleness from header stamps and the frame
-stack cleared after a pause; future stamps refused; scan frame_id checked; the pose from TF with the odom
+enabled, zero when disabled; the latched e-stop; the reset service; the arrival latch; staleness from header
+stamps and the frame stack cleared after a pause; future stamps refused; scan frame_id checked; the pose from TF with the odom
 topic as the fallback; follower poses in other frames; the safety shield applied; the follower's PD law (a
 hand case, lfjax parity, a closed loop); the launch file declares both nodes; the package files; the
 stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults scripts/fuzz_nodes.py found (poses that are not
@@ -257,6 +257,26 @@ def test_no_motion_until_enabled_and_zero_when_disabled(ros, exported):
     assert tick(node, 0.05) == (0.0, 0.0) and node.last_decision.status.startswith("disabled")
     assert ("info", "disabled") in node.logger.lines
     assert leader(ros, exported, start_enabled=True).core.gate.enabled
+
+
+def test_estop_stops_at_once_and_latches_until_reset(ros, exported):
+    node = leader(ros, exported, start_enabled=True, **{"shield__enabled": False})
+    feed_leader(node)
+    assert tick(node, 0.05) != (0.0, 0.0)
+    n = len(node.publishers["cmd_vel"].messages)
+    node.subscriptions["estop"].callback(Bool(True))
+    stop = node.publishers["cmd_vel"].messages[n:]  # published from the callback, before any tick
+    assert len(stop) == 1 and (stop[0].twist.linear.x, stop[0].twist.angular.z) == (0.0, 0.0)
+    enable(node)  # refused while latched
+    node.subscriptions["estop"].callback(Bool(False))  # does not release it either
+    feed_leader(node)
+    assert tick(node, 0.05) == (0.0, 0.0) and node.last_decision.status.startswith("e-stop (latched until reset)")
+    assert node.publishers["status"].messages[-1].data.startswith("e-stop")
+    assert any("enable refused" in text for _, text in node.logger.lines)
+    assert call_reset(node).success and not node.core.gate.estopped and not node.core.gate.enabled
+    enable(node)
+    feed_leader(node)
+    assert tick(node, 0.05) != (0.0, 0.0)
 
 
 def test_arrival_latched_until_reset(ros, exported):

@@ -4,7 +4,7 @@
         gap_centre:="[4.0, 4.0]" door_centre:="[8.0, 6.5]" odom_origin:="[2.0, 1.7, 1.5708]"
 
 Both start disabled: `ros2 topic pub --once /lfjax/enable std_msgs/msg/Bool "{data: true}"` enables both
-(`enable_topic`); `ros2 service call /leader/reset std_srvs/srv/Trigger` (and /follower/reset) resets.
+(`enable_topic`); `/lfjax/estop` with `{data: true}` stops both until reset (`estop_topic`); `ros2 service call /leader/reset std_srvs/srv/Trigger` (and /follower/reset) resets.
 The leader's `follower_pose` is wired to the follower's `pose` and the follower's `leader_pose` to the
 leader's `leader_pose`; both poses are in each robot's odom_frame, so the two odom frames must be one frame
 (a shared world or map frame) or be joined by TF. `params_file` (YAML keyed by node name, e.g.
@@ -48,6 +48,7 @@ ARGUMENTS = [
     ("follower_cmd_vel_topic", "cmd_vel", ""),
     ("follower_use_scan", "true", "false: the follower has no LiDAR (its shield limits speeds and rates only)"),
     ("enable_topic", "/lfjax/enable", "std_msgs/Bool that enables both nodes"),
+    ("estop_topic", "/lfjax/estop", "std_msgs/Bool true: both stop, latched until each node's reset"),
     ("use_stamped", "true", "cmd_vel as TwistStamped (false: Twist)"),
     ("start_enabled", "false", "drive without waiting for enable"),
     ("use_tf", "true", "the robots' poses from TF, the odom topics as the fallback"),
@@ -60,7 +61,7 @@ ARGUMENTS = [
 STRINGS = {"policy_dir", "backend", "leader_namespace", "follower_namespace", "leader_odom_frame", "leader_base_frame",
            "leader_scan_frame", "follower_odom_frame", "follower_base_frame", "follower_scan_frame",
            "leader_scan_topic", "leader_odom_topic", "leader_cmd_vel_topic", "follower_scan_topic",
-           "follower_odom_topic", "follower_cmd_vel_topic", "enable_topic", "params_file"}
+           "follower_odom_topic", "follower_cmd_vel_topic", "enable_topic", "estop_topic", "params_file"}
 MISSION = ("gap_centre", "door_centre", "goal", "gap_width", "door_width", "world_size", "waypoints", "goal_radius",
            "odom_origin")
 
@@ -94,7 +95,7 @@ def nodes(context, *args, **kwargs) -> list:
                      "scan_frame": a["leader_scan_frame"]}, *extra],
         remappings=[("scan", a["leader_scan_topic"]), ("odom", a["leader_odom_topic"]),
                     ("cmd_vel", a["leader_cmd_vel_topic"]), ("enable", a["enable_topic"]),
-                    ("follower_pose", _absolute(a["follower_namespace"], "pose"))],
+                    ("estop", a["estop_topic"]), ("follower_pose", _absolute(a["follower_namespace"], "pose"))],
     )
     follower = Node(
         package=PACKAGE, executable="follower", name="lfjax_follower", namespace=a["follower_namespace"],
@@ -104,7 +105,7 @@ def nodes(context, *args, **kwargs) -> list:
                      "delay_steps": int(a["delay_steps"]), "leader_source": "pose"}, *extra],
         remappings=[("scan", a["follower_scan_topic"]), ("odom", a["follower_odom_topic"]),
                     ("cmd_vel", a["follower_cmd_vel_topic"]), ("enable", a["enable_topic"]),
-                    ("leader_pose", _absolute(a["leader_namespace"], "leader_pose"))],
+                    ("estop", a["estop_topic"]), ("leader_pose", _absolute(a["leader_namespace"], "leader_pose"))],
     )
     return [leader, follower]
 
