@@ -3,9 +3,9 @@ launch modules are put in sys.modules, the nodes are built on them and driven ti
 clock, and what they publish is read back.
 
 Covered: sensor-data QoS for scans; TwistStamped by default, Twist with use_stamped false; no motion until
-enabled, zero when disabled; the latched e-stop; the reset service; the arrival latch; staleness from header
-stamps and the frame stack cleared after a pause; future stamps refused; scan frame_id checked; the pose from TF with the odom
-topic as the fallback; follower poses in other frames; the safety shield applied; the follower's PD law (a
+enabled, zero when disabled; the latched e-stop; `tick_on: scan`; the reset service; the arrival latch;
+staleness from header stamps and the frame stack cleared after a pause; future stamps refused; scan frame_id
+checked; the pose from TF with the odom topic as the fallback; follower poses in other frames; the safety shield applied; the follower's PD law (a
 hand case, lfjax parity, a closed loop); the launch file declares both nodes; the package files; the
 stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults scripts/fuzz_nodes.py found (poses that are not
 finite or not unit quaternions, a scan that does not fit its header, non-finite commands or observations, NaN
@@ -277,6 +277,27 @@ def test_estop_stops_at_once_and_latches_until_reset(ros, exported):
     enable(node)
     feed_leader(node)
     assert tick(node, 0.05) != (0.0, 0.0)
+
+
+def test_tick_on_scan_steps_on_each_scan_never_faster_than_the_trained_step(ros, exported):
+    node = leader(ros, exported, start_enabled=True, tick_on="scan")
+    cmds = node.publishers["cmd_vel"].messages
+    for k in range(4):  # a 40 Hz LiDAR: a step on every 4th scan only
+        Node.clock.t += 0.025
+        n = len(cmds)
+        feed_leader(node)
+        assert len(cmds) - n == (1 if k == 0 else 0)
+    Node.clock.t += 0.025
+    feed_leader(node)
+    assert node.last_tick == pytest.approx(Node.clock.t)  # 0.1 s on: the scan stepped the policy
+    n = len(cmds)
+    node.timers[0].callback()  # the timer stands aside while scans keep coming
+    assert len(cmds) == n
+    Node.clock.t += 0.2  # scans stopped: the timer steps in
+    node.timers[0].callback()
+    assert len(cmds) == n + 1
+    with pytest.raises(ValueError, match="tick_on"):
+        leader(ros, exported, tick_on="lidar")
 
 
 def test_arrival_latched_until_reset(ros, exported):

@@ -185,7 +185,8 @@ def node_class(ros: Any = None) -> type:
 
         def on_scan(self, msg: Any, now: float) -> None:
             self.core.on_scan(msg, now)
-            if self.params["tick_on"] == "scan":
+            # One step per scan, but never faster than the trained 0.1 s step (a 40 Hz LiDAR: every 4th scan).
+            if self.params["tick_on"] == "scan" and now - self.last_tick >= 0.9 * CONTROL_PERIOD:
                 self.on_tick()
 
     return LeaderNode
