@@ -4,7 +4,8 @@
         gap_centre:="[4.0, 4.0]" door_centre:="[8.0, 6.5]" odom_origin:="[2.0, 1.7, 1.5708]"
 
 Both start disabled: `ros2 topic pub --once /lfjax/enable std_msgs/msg/Bool "{data: true}"` enables both
-(`enable_topic`); `/lfjax/estop` with `{data: true}` stops both until reset (`estop_topic`); `ros2 service call /leader/reset std_srvs/srv/Trigger` (and /follower/reset) resets.
+(`enable_topic`); `/lfjax/estop` with `{data: true}` stops both until reset (`estop_topic`);
+`ros2 service call /leader/reset std_srvs/srv/Trigger` (and /follower/reset) resets.
 The leader's `follower_pose` is wired to the follower's `pose` and the follower's `leader_pose` to the
 leader's `leader_pose`; both poses are in each robot's odom_frame, so the two odom frames must be one frame
 (a shared world or map frame) or be joined by TF. `params_file` (YAML keyed by node name, e.g.
