@@ -5,11 +5,12 @@ clock, and what they publish is read back.
 Covered: sensor-data QoS for scans; TwistStamped by default, Twist with use_stamped false; no motion until
 enabled, zero when disabled; the latched e-stop; `tick_on: scan`; the reset service; the arrival latch;
 staleness from header stamps and the frame stack cleared after a pause; future stamps refused; scan frame_id
-checked; the pose from TF with the odom topic as the fallback; follower poses in other frames; the safety
-shield applied; the follower's PD law (a hand case, lfjax parity, a closed loop); the launch file declares
-both nodes; the package files; the stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults scripts/fuzz_nodes.py found (poses that are not
-finite or not unit quaternions, a scan that does not fit its header, non-finite commands or observations, NaN
-scan angles without the shield); the fuzz's checks as a hypothesis property, and its record.
+checked; the pose from TF with the odom topic as the fallback; follower poses in other frames; the safety shield
+applied; the follower's PD law (a hand case, lfjax parity, a closed loop); the launch file declares both nodes;
+the package files; the stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults scripts/fuzz_nodes.py
+found (poses that are not finite or not unit quaternions, a scan that does not fit its header, non-finite
+commands or observations, NaN scan angles without the shield); the fuzz's checks as a hypothesis property, and
+its record.
 """
 
 from __future__ import annotations
