@@ -112,7 +112,10 @@ class Validator:
                                               env_config, n)
         self._rollout = rollout(config.run.validate_episodes)
         self._confirm = rollout(config.run.confirm_episodes) if config.run.confirm_episodes else None
-        self._dists = [world_distribution(g) for g in SOLVED_GEOMETRIES]
+        # The training channel's draws, when it randomises them (a platoon leader is validated over its sizes and
+        # channels); else each geometry's own channel.
+        channel = config.channel.distribution(config.env.tau_delay)
+        self._dists = [world_distribution(g, channel=channel) for g in SOLVED_GEOMETRIES]
         g = len(SOLVED_GEOMETRIES)
         keys = [tuple(jax.random.split(k)) for k in validation_keys(2 * g)]  # (geometry, act) keys, as evaluate
         self._keys, self._confirm_keys = keys[:g], keys[g:]  # the validation set, the confirmation set

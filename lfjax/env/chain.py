@@ -8,7 +8,7 @@ import jax.numpy as jnp
 
 from lfjax.env import follower as fol
 from lfjax.env import geometry as geo
-from lfjax.env.config import TRAIL_SPACING, EnvConfig
+from lfjax.env.config import COOPERATIVE_LAWS, TRAIL_SPACING, EnvConfig
 
 START_WALL_MARGIN = 0.5  # m, a folded start chain turns this far from the side wall (world.md §17)
 
@@ -80,23 +80,24 @@ def arcs(cfg: EnvConfig) -> jax.Array:
 
 
 def num_links(cfg: EnvConfig) -> int:
-    """Links M: one per follower, two under the "cacc" law (the leader's broadcast and the predecessor's)."""
-    return 2 * cfg.num_followers if cfg.follower_law == "cacc" else cfg.num_followers
+    """Links M: one per follower, two under "cacc" and "dcacc" (the leader's broadcast and the predecessor's)."""
+    return 2 * cfg.num_followers if cfg.follower_law in COOPERATIVE_LAWS else cfg.num_followers
 
 
 def senders(cfg: EnvConfig, leader: jax.Array, followers: jax.Array) -> jax.Array:
     """The pose each link carries [M, 3]: robot i − 1 for follower i (predecessor), or the leader; under
-    "cacc" the leader's for every follower (rows 0..N−1), then each one's predecessor's (rows N..2N−1)."""
+    "cacc" and "dcacc" the leader's for every follower (rows 0..N−1), then each one's predecessor's (rows
+    N..2N−1)."""
     lead = jnp.broadcast_to(leader, followers.shape)
     pred = jnp.concatenate([leader[None], followers[:-1]])
-    if cfg.follower_law == "cacc":
+    if cfg.follower_law in COOPERATIVE_LAWS:
         return jnp.concatenate([lead, pred])
     return lead if cfg.follower_topology == "leader" else pred
 
 
 def reference(cfg: EnvConfig, links: jax.Array) -> jax.Array:
     """The rows [N, ...] of a per-link array [M, ...] that the topology's targets come from."""
-    if cfg.follower_law != "cacc":
+    if cfg.follower_law not in COOPERATIVE_LAWS:
         return links
     n = cfg.num_followers
     return links[:n] if cfg.follower_topology == "leader" else links[n:]

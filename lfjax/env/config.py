@@ -15,7 +15,8 @@ from lfjax.env.reward import RewardConfig
 
 MAX_FOLLOWERS = 8
 TOPOLOGIES = ("leader", "predecessor")
-FOLLOWER_LAWS = ("pd", "pd_predict", "cacc")
+FOLLOWER_LAWS = ("pd", "pd_predict", "cacc", "dcacc")
+COOPERATIVE_LAWS = ("cacc", "dcacc")  # two links per follower: the leader's broadcast and the predecessor's
 SUCCESS_MODES = ("leader", "platoon")
 FOLLOWER_OBS = ("first", "first_and_last")
 TRAIL_SPACING = 0.25  # × d_des, breadcrumb spacing of the leader topology's received path
@@ -52,11 +53,18 @@ class EnvConfig:
     # "pd": eq. 4 on the newest message (the paper's); "pd_predict": eq. 4 on the sender's pose dead-reckoned
     # through lost messages (graceful degradation, §17; the same as "pd" while nothing is lost); "cacc": the
     # leader–predecessor cooperative law (§17): two links per follower (the leader's, the predecessor's), the
-    # target's sender's speed as feed-forward and a gap law on the predecessor, dead-reckoned through losses
+    # target's sender's speed as feed-forward and a gap law on the predecessor, dead-reckoned through losses;
+    # "dcacc": "cacc" fused with each follower's own measurement of its predecessor, degrading to ACC on it when
+    # the leader's messages go stale, and holding still at the start until the gap ahead opens (§17)
     follower_law: str = "pd"
     cacc_k_ff: float = 1.0  # "cacc": gain on the target's sender's estimated speed added to eq. 4's v
     cacc_k_gap: float = 1.0  # "cacc": 1/s, the gap law's speed cap v_pred + k_gap·(gap − cacc_min_gap)
     cacc_min_gap: float = 0.7  # "cacc": m, the centre distance to the predecessor the gap law closes to
+    dcacc_stale_steps: int = 10  # "dcacc": a leader message older than the largest delay + this many steps is stale
+    dcacc_blend_rate: float = 0.2  # "dcacc": the most the ACC weight moves in a step (0 → 1 in 0.5 s)
+    start_release_gap: float = 0.15  # "dcacc": m, a follower holds until the gap ahead exceeds d_des + this
+    dcacc_lookahead: float = 0.3  # "dcacc": m, the ACC target lies d_des − this behind the predecessor
+    sense_fov: float = 3 * math.pi / 2  # "dcacc": rad, a follower's range sensor's field of view (a 270° LiDAR)
     success_mode: str = "leader"  # "leader": the leader reaches the goal; "platoon": every robot is out
     follower_obs: str = "first"  # "first": 36 per frame (follower 1); "first_and_last": + 4 of follower N
     bursts: bool = False  # compile the Gilbert–Elliott loss chain (§17): EnvParams.burst_length then applies
@@ -106,12 +114,17 @@ class EnvConfig:
         for name in ("dt", "max_range", "body_radius", "goal_radius", "d_des", "follower_v_max",
                      "follower_omega_max", "obs_pos_scale", "obs_dlf_scale", "cacc_k_gap", "cacc_min_gap"):
             pos(name)
-        for name in ("k_vp", "k_vd", "k_wp", "k_wd", "cacc_k_ff"):
+        for name in ("k_vp", "k_vd", "k_wp", "k_wd", "cacc_k_ff", "start_release_gap", "dcacc_lookahead"):
             nonneg(name)
+        need("dcacc_stale_steps", isinstance(self.dcacc_stale_steps, int) and not isinstance(self.dcacc_stale_steps, bool)
+             and self.dcacc_stale_steps >= 0, "an int in [0, inf)")
+        need("dcacc_blend_rate", isinstance(self.dcacc_blend_rate, (int, float)) and 0 < self.dcacc_blend_rate <= 1,
+             "in (0, 1]")
         need("max_steps", isinstance(self.max_steps, int) and self.max_steps >= 1, "an int in [1, inf)")
         need("num_beams", isinstance(self.num_beams, int) and self.num_beams >= 1, "an int in [1, inf)")
         need("tau_delay", isinstance(self.tau_delay, int) and self.tau_delay >= 0, "an int in [0, inf)")
         need("fov", isinstance(self.fov, (int, float)) and 0 < self.fov <= 2 * math.pi, "in (0, 2π]")
+        need("sense_fov", isinstance(self.sense_fov, (int, float)) and 0 < self.sense_fov <= 2 * math.pi, "in (0, 2π]")
         need("action_table", self.action_table in ACTION_TABLES, f"one of {sorted(ACTION_TABLES)}")
         need("collision_mode", self.collision_mode in ("lidar", "body"), "one of ['body', 'lidar']")
         need("target_mode", self.target_mode in ("milestones", "goal"), "one of ['goal', 'milestones']")

@@ -25,6 +25,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from lfjax.env import chain
+from lfjax.env import degrade as dg
 from lfjax.env import dynamics as dyn
 from lfjax.env import faults as flt
 from lfjax.env import follower as fol
@@ -32,7 +33,7 @@ from lfjax.env import geometry as geo
 from lfjax.env import progress as prg
 from lfjax.env.actions import OMEGA_MAX, V_MAX, action_table
 from lfjax.env.collision import Contacts, detect
-from lfjax.env.config import EnvConfig
+from lfjax.env.config import COOPERATIVE_LAWS, EnvConfig
 from lfjax.env.kinematics import unicycle_step, wrap_angle
 from lfjax.env.lidar import clearance, lidar_scan
 from lfjax.env.observation import in_leader_frame, observe, ratio
@@ -81,6 +82,7 @@ class EnvState:
     received_prev: jax.Array | None = None  # [M, 3]
     received_prev_step: jax.Array | None = None  # [M] int32
     link_estimate: jax.Array | None = None  # [M, 3] each link's estimate of its sender's pose
+    sensing: dg.SensingState | None = None  # "dcacc" (§17): each follower's measurements of its predecessor
 
 
 class Command(NamedTuple):
@@ -110,6 +112,7 @@ class Links(NamedTuple):
     prev_step: jax.Array | None  # [M]
     estimate: jax.Array | None  # [M, 3] the sender poses the targets come from ("pd_predict", "cacc")
     feed: tuple | None  # "cacc": the reference sender's speed [N], each predecessor's pose [N, 3] and speed [N]
+    sensing: dg.SensingState | None = None  # "dcacc"
 
 
 class Motion(NamedTuple):
@@ -196,6 +199,7 @@ class LeaderFollowerEnv:
             delay_arrival=jnp.zeros((m, length_), jnp.int32),  # the start fill counts as received at step 0
             received=sent, received_step=jnp.zeros((m,), jnp.int32), trail=trail, leader_arrived=false,
             velocity=velocity, command_history=history, robot_dynamics=robot_dynamics, link_bad=link_bad,
+            sensing=dg.start(cfg, leader, follower) if cfg.follower_law == "dcacc" else None,
             **self._start_estimate(sent),
         )
 
@@ -225,9 +229,9 @@ class LeaderFollowerEnv:
         cfg = self.config
         params = geo.as_arrays(params)
         cmd = self._leader_command(key, state, action)
-        links = self._links(key, state, params)
-        motion = self._move(state, cmd, links)
         segments = geo.wall_segments(params)
+        links = self._links(key, state, params, segments)
+        motion = self._move(state, cmd, links)
         ranges = self._scan(motion.leader, segments)  # [num_beams], the truth
         present = chain.present(cfg, params.platoon_size)  # [N] bool, or None: every follower
         contacts = detect(cfg, segments, params.d_coll, ranges, state.leader, motion.leader, state.follower,
@@ -264,7 +268,8 @@ class LeaderFollowerEnv:
                     velocity=motion.velocity, command_history=motion.history, delay_buffer=links.buffer,
                     delay_head=links.head, delay_arrival=links.arrival, received=links.received,
                     received_step=links.received_step, trail=links.trail, link_bad=links.link_bad,
-                    received_prev=links.prev, received_prev_step=links.prev_step, link_estimate=links.estimate)
+                    received_prev=links.prev, received_prev_step=links.prev_step, link_estimate=links.estimate,
+                    sensing=links.sensing)
 
     def drive(self, key: jax.Array, state: EnvState, v: jax.Array, omega: jax.Array, params: geo.EnvParams
               ) -> EnvState:
@@ -272,7 +277,7 @@ class LeaderFollowerEnv:
         score or ending (open ground, for string-stability experiments: `lfjax.string_stability`)."""
         params = geo.as_arrays(params)
         cmd = Command(v, omega, v, omega, state.commands, state.drift, None)
-        links = self._links(key, state, params)
+        links = self._links(key, state, params, jnp.zeros((0, 4), jnp.float32))  # open ground: nothing occludes
         return state.replace(**self._moved(links, self._move(state, cmd, links)), step_count=state.step_count + 1)
 
     def _leader_command(self, key: jax.Array, state: EnvState, action: jax.Array) -> Command:
@@ -292,9 +297,10 @@ class LeaderFollowerEnv:
         return Command(v, omega, v_exec, omega_exec, commands, flt.drift_step(k_drift, state.drift, state.faults),
                        k_scan)
 
-    def _links(self, key: jax.Array, state: EnvState, params: geo.EnvParams) -> Links:
+    def _links(self, key: jax.Array, state: EnvState, params: geo.EnvParams, segments: jax.Array) -> Links:
         """Every link sends its robot's pose of s_{t−1} through the channel; each follower's target comes from
-        the newest message it has received (Convention 1: all robots move from s_{t−1})."""
+        the newest message it has received (Convention 1: all robots move from s_{t−1}); under "dcacc" also
+        from its own measurement of its predecessor past the walls `segments` [S, 4]."""
         cfg = self.config
         delay, lost = fol.channel_draws(key, chain.num_links(cfg), params.delay_min, params.delay_max,
                                         params.packet_loss)
@@ -314,14 +320,20 @@ class LeaderFollowerEnv:
             prev, prev_step = fol.shift_history(state.received, state.received_step, received_step, prev, prev_step)
             estimate = senders = fol.dead_reckon(received, received_step, prev, prev_step, state.step_count + 1,
                                                  params.delay_max, cfg.dt)
-        feed = None
-        if cfg.follower_law == "cacc":  # the target sender's speed; each predecessor's pose and speed (the gap law)
+        feed, sensed, n = None, None, cfg.num_followers
+        targets = chain.targets(cfg, chain.reference(cfg, senders), trail)
+        if cfg.follower_law in COOPERATIVE_LAWS:  # the target sender's speed; each predecessor's pose and speed
             v, _ = fol.sender_velocity(received, received_step, prev, prev_step, cfg.dt)  # [2N]
-            n = cfg.num_followers
             feed = (chain.reference(cfg, v), estimate[n:], v[n:])
-        return Links(buffer, head, arrival, received, received_step, trail,
-                     chain.targets(cfg, chain.reference(cfg, senders), trail), link_bad, prev, prev_step, estimate,
-                     feed)
+        if cfg.follower_law == "dcacc":  # fused with the on-board measurement, ACC once the reference is stale
+            t = state.step_count + 1
+            sent_at = chain.reference(cfg, received_step)  # [N] the reference link's newest message
+            stale = t - sent_at > params.delay_max + cfg.dcacc_stale_steps
+            faults = state.faults if cfg.faults.enabled else None
+            sensed, targets, feed = dg.step(cfg, state.sensing, key, state.leader, state.follower, segments, faults,
+                                            t, stale, sent_at > 0, targets, *feed)
+        return Links(buffer, head, arrival, received, received_step, trail, targets, link_bad, prev, prev_step,
+                     estimate, feed, sensed)
 
     def _move(self, state: EnvState, cmd: Command, links: Links) -> Motion:
         """The followers' commands towards their targets (eq. 4's PD, or the "cacc" law), then every robot
@@ -329,10 +341,12 @@ class LeaderFollowerEnv:
         cfg = self.config
         errors = jax.vmap(fol.point_errors)(state.follower, links.targets)  # [N, 3]
         gains = (cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp, cfg.k_wd, cfg.follower_v_max, cfg.follower_omega_max)
-        if cfg.follower_law == "cacc":
+        if cfg.follower_law in COOPERATIVE_LAWS:
             law = lambda e, e_prev, pose, *feed: fol.cacc_command(  # noqa: E731
                 e, e_prev, pose, *feed, *gains, cfg.cacc_k_ff, cfg.cacc_k_gap, cfg.cacc_min_gap)
             v_f, omega_f = jax.vmap(law)(errors, state.follower_errors, state.follower, *links.feed)
+            if links.sensing is not None:  # "dcacc": a follower holds still until the gap ahead has opened
+                v_f, omega_f = (jnp.where(links.sensing.released, x, 0.0) for x in (v_f, omega_f))
         else:
             v_f, omega_f = jax.vmap(lambda e, e_prev: fol.pd_command(e, e_prev, *gains))(errors, state.follower_errors)
         if not cfg.dynamics.enabled:
