@@ -34,7 +34,7 @@ def rollout_parser(prog: str = "lfjax rollout") -> argparse.ArgumentParser:
     ap.add_argument("--followers", type=int, default=None, help="number of followers (world.md §17)")
     ap.add_argument("--topology", default=None, choices=("predecessor", "leader"))
     ap.add_argument("--success-mode", default=None, choices=("leader", "platoon"))
-    ap.add_argument("--follower-law", default=None, choices=("pd", "pd_predict", "cacc"), help="world.md §17")
+    ap.add_argument("--follower-law", default=None, choices=("pd", "pd_predict", "cacc", "dcacc"), help="world.md §17")
     ap.add_argument("--packet-loss", type=float, default=0.0, help="each link's loss rate, in [0, 1)")
     ap.add_argument("--burst-length", type=float, default=0.0,
                     help="mean length of a loss burst in messages (Gilbert–Elliott; 0: independent losses)")

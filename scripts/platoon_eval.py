@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--geometry", nargs="+", default=["hard", "generalization"])
     ap.add_argument("--followers", nargs="+", type=int, default=list(range(1, 7)))
     ap.add_argument("--packet-loss", nargs="+", type=float, default=[0.0, 0.1, 0.3])
-    ap.add_argument("--follower-law", nargs="+", default=["pd"], help="EnvConfig.follower_law: pd | pd_predict | cacc")
+    ap.add_argument("--follower-law", nargs="+", default=["pd"], help="EnvConfig.follower_law: pd | pd_predict | cacc | dcacc")
     ap.add_argument("--burst-length", nargs="+", type=float, default=[0.0],
                     help="mean loss-burst lengths, messages (0: independent losses; Gilbert–Elliott, world.md §17)")
     ap.add_argument("--topology", nargs="+", default=["predecessor", "leader"])

@@ -106,9 +106,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--followers", type=int, default=8)
-    ap.add_argument("--law", nargs="+", default=["pd", "pd_predict", "cacc"], help="EnvConfig.follower_law")
+    ap.add_argument("--law", nargs="+", default=["pd", "pd_predict", "cacc", "dcacc"], help="EnvConfig.follower_law")
     ap.add_argument("--topology", nargs="+", default=["predecessor", "leader"])
-    ap.add_argument("--channel", nargs="+", type=channel, default=[(0.0, 0.0), (0.3, 0.0), (0.3, 5.0)],
+    ap.add_argument("--channel", nargs="+", type=channel, default=[(0.0, 0.0), (0.3, 0.0), (0.3, 5.0), (1.0, 0.0)],
                     help="LOSS[:BURST] per channel (a lossy one has delays 2..4 steps; 0.3:5 = 30%% in bursts of 5)")
     ap.add_argument("--frequencies", type=int, default=12, help="log-spaced frequencies from --lowest to --highest")
     ap.add_argument("--lowest", type=float, default=0.05, help="rad/s")
