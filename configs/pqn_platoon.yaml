@@ -9,6 +9,8 @@ run:
   group: ours
 env:
   num_followers: 3
+  follower_topology: predecessor  # as trained: the defaults for N > 1 are now leader and dcacc
+  follower_law: pd
   follower_obs: first_and_last
   success_mode: platoon
 channel:

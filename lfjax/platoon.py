@@ -19,6 +19,7 @@ import jax
 
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
+from lfjax.env.outcome import OUTCOMES
 from lfjax.env.world import world_distribution
 
 ROW_METRICS = ("success_rate", "success_ci95", "collision_rate", "collision_leader_rate", "collision_follower_rate",
@@ -74,3 +75,29 @@ def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SO
         if progress is not None:
             progress(row)
     return rows
+
+
+def robot_contacts(policy: Any, geometry: str, env_config: EnvConfig, packet_loss: float, burst_length: float,
+                   num_episodes: int, key: jax.Array) -> list[dict[str, Any]]:
+    """When and between whom robots first touch: every episode (the evaluator's draw of `geometry` with this
+    channel, episode k on `fold_in(key, k)`) recorded step by step; for each that ends in a robot–robot
+    collision, the time (s) and the closest pair's robot indices (0 the leader, k follower k)."""
+    import numpy as np
+
+    import lfjax.evaluate  # noqa: F401  (registers the module)
+
+    ev = sys.modules["lfjax.evaluate"]
+    dist = channel_distribution(geometry, packet_loss, tau_delay=env_config.tau_delay, burst_length=burst_length)
+    out = []
+    for k in range(num_episodes):
+        k_geo, k_run = jax.random.split(jax.random.fold_in(key, k))
+        rec = ev.record_episode(policy, dist.sample(k_geo), k_run, env_config=env_config)
+        if OUTCOMES[int(rec["outcome"])] != "collision_robots":
+            continue
+        t = int(rec["steps"])
+        s = rec["states"]
+        robots = np.concatenate([np.asarray(s.leader[t])[None, :2], np.asarray(s.follower[t])[:, :2]])
+        d = np.linalg.norm(robots[:, None] - robots[None], axis=-1) + np.eye(len(robots)) * 1e9
+        i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+        out.append({"episode": k, "t_s": round(t * env_config.dt, 1), "pair": [int(min(i, j)), int(max(i, j))]})
+    return out

@@ -98,8 +98,8 @@ def _rollout_gif(args: argparse.Namespace, traj: Any, params: Any, config: Any, 
 
     n = traj.followers.shape[1]
     lossy = f", {args.packet_loss:.0%} loss" + (f" in bursts of {args.burst_length:g}" if args.burst_length else "")
-    law = "" if config.follower_law == "pd" else f", {config.follower_law}"
-    platoon = (f", {n} followers ({config.follower_topology}{law}{lossy if args.packet_loss else ''})" if n > 1
+    law = "" if config.law == "pd" else f", {config.law}"
+    platoon = (f", {n} followers ({config.topology}{law}{lossy if args.packet_loss else ''})" if n > 1
                else " geometry")
     who = "Waypoint controller" if args.policy == "waypoint" else "/".join(Path(args.policy).parts[-2:])
     title = f"{who}, {args.geometry}{platoon} (seed {args.seed})"

@@ -57,8 +57,9 @@ ENV_CASES = {
     "dynamics": {"velocity_obs": True, "dynamics": {"enabled": True, "accel_min": 0.25, "accel_max": 20.0,
                                                     "alpha_min": 0.8, "alpha_max": 50.0, "lag_max": 0.15,
                                                     "tau_max": 0.1}},
-    "predecessor4": {"num_followers": 4},
-    "leader3_platoon": {"num_followers": 3, "follower_topology": "leader", "success_mode": "platoon",
+    # the law and topology these were recorded with (N > 1 now defaults to leader and dcacc)
+    "predecessor4": {"num_followers": 4, "follower_topology": "predecessor", "follower_law": "pd"},
+    "leader3_platoon": {"num_followers": 3, "follower_topology": "leader", "follower_law": "pd", "success_mode": "platoon",
                         "follower_obs": "first_and_last"},
 }
 STEPS = 200

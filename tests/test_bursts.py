@@ -122,7 +122,7 @@ def test_the_platoon_grid_has_a_burst_axis():
 
 def test_pd_predict_is_the_paper_s_law_while_nothing_is_lost():
     params = geo.fixed_geometry(delay_min=2, delay_max=4)  # jitter, no loss
-    pd, _ = _rollout(EnvConfig(num_followers=3), params)
+    pd, _ = _rollout(EnvConfig(num_followers=3, follower_law="pd"), params)
     pr, _ = _rollout(EnvConfig(num_followers=3, follower_law="pd_predict"), params)
     for name in ("leader", "follower", "obs", "reward", "received"):
         assert np.array_equal(getattr(pd, name), getattr(pr, name)), name
@@ -142,5 +142,6 @@ def test_dead_reckoning_moves_the_last_message_on_at_the_sender_s_speed():
 
 
 def test_a_bad_follower_law_is_refused():
-    with pytest.raises(ValueError, match=r"EnvConfig.follower_law must be one of \['cacc', 'pd', 'pd_predict'\]"):
+    laws = r"\['auto', 'cacc', 'dcacc', 'pd', 'pd_predict'\]"
+    with pytest.raises(ValueError, match=r"EnvConfig.follower_law must be one of " + laws):
         EnvConfig(follower_law="pid")

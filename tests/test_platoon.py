@@ -154,7 +154,7 @@ def _run(cfg: EnvConfig, params: geo.EnvParams, steps: int, seed: int = 0):
 
 @pytest.mark.parametrize("topology", ["predecessor", "leader"])
 def test_total_packet_loss_freezes_every_target(topology):
-    cfg = EnvConfig(num_followers=3, follower_topology=topology)
+    cfg = EnvConfig(num_followers=3, follower_topology=topology, follower_law="pd")  # the paper's law: blind
     s0, (traj, targets) = _run(cfg, geo.EnvParams(delay_min=0, delay_max=4, packet_loss=1.0), 80)
     env = LeaderFollowerEnv(cfg)
     t0 = np.asarray(env.follower_targets(s0))

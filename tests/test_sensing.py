@@ -138,8 +138,11 @@ def test_the_unfolding_start_never_overlaps_two_robots(loss, burst):
             assert first == sorted(first) and first[0] > 0 and released[-1].all(), first
 
 
-def test_the_default_law_is_untouched_by_the_sensing_stage():
-    cfg = EnvConfig()
+def test_the_defaults_pd_for_one_follower_dcacc_on_the_leaders_path_for_more():
+    one, many = EnvConfig(), EnvConfig(num_followers=3)
+    assert (one.law, one.topology) == ("pd", "predecessor") and (many.law, many.topology) == ("dcacc", "leader")
+    assert dataclasses.replace(one, num_followers=8).law == "dcacc"  # "auto" is read when it is used
+    assert EnvConfig(num_followers=3, follower_law="cacc").law == "cacc"
     params = episode_distribution("hard").sample(jax.random.PRNGKey(0))
-    rec = record_episode(WaypointController(), params, jax.random.PRNGKey(1), env_config=cfg, num_steps=60)
-    assert rec["states"].sensing is None and dataclasses.replace(cfg).follower_law == "pd"
+    rec = record_episode(WaypointController(), params, jax.random.PRNGKey(1), env_config=one, num_steps=60)
+    assert rec["states"].sensing is None  # one follower: the paper's law, no sensing stage compiled

@@ -30,7 +30,8 @@ def test_the_paper_s_chain_passes_the_leader_s_wave_on_and_the_leader_topology_d
     """Predecessor following: every follower's spacing swings with the leader's speed, by no more than the
     one ahead of it; on the leader's path (a straight line here) followers 2.. keep their spacing."""
     freqs = np.array([0.1, 0.5])
-    chain = spacing_amplitudes(EnvConfig(num_followers=3, follower_topology="predecessor"), freqs, SHORT)
+    chain = spacing_amplitudes(EnvConfig(num_followers=3, follower_topology="predecessor", follower_law="pd"), freqs,
+                               SHORT)
     assert (chain > 0.02).all() and link_gains(chain).max() <= 1.0
-    path = spacing_amplitudes(EnvConfig(num_followers=3, follower_topology="leader"), freqs, SHORT)
+    path = spacing_amplitudes(EnvConfig(num_followers=3, follower_topology="leader", follower_law="pd"), freqs, SHORT)
     assert (path[:, 0] > 0.02).all() and (path[:, 1:] < FLOOR).all()

@@ -81,7 +81,7 @@ def arcs(cfg: EnvConfig) -> jax.Array:
 
 def num_links(cfg: EnvConfig) -> int:
     """Links M: one per follower, two under "cacc" and "dcacc" (the leader's broadcast and the predecessor's)."""
-    return 2 * cfg.num_followers if cfg.follower_law in COOPERATIVE_LAWS else cfg.num_followers
+    return 2 * cfg.num_followers if cfg.law in COOPERATIVE_LAWS else cfg.num_followers
 
 
 def senders(cfg: EnvConfig, leader: jax.Array, followers: jax.Array) -> jax.Array:
@@ -90,22 +90,22 @@ def senders(cfg: EnvConfig, leader: jax.Array, followers: jax.Array) -> jax.Arra
     N..2N−1)."""
     lead = jnp.broadcast_to(leader, followers.shape)
     pred = jnp.concatenate([leader[None], followers[:-1]])
-    if cfg.follower_law in COOPERATIVE_LAWS:
+    if cfg.law in COOPERATIVE_LAWS:
         return jnp.concatenate([lead, pred])
-    return lead if cfg.follower_topology == "leader" else pred
+    return lead if cfg.topology == "leader" else pred
 
 
 def reference(cfg: EnvConfig, links: jax.Array) -> jax.Array:
     """The rows [N, ...] of a per-link array [M, ...] that the topology's targets come from."""
-    if cfg.follower_law not in COOPERATIVE_LAWS:
+    if cfg.law not in COOPERATIVE_LAWS:
         return links
     n = cfg.num_followers
-    return links[:n] if cfg.follower_topology == "leader" else links[n:]
+    return links[:n] if cfg.topology == "leader" else links[n:]
 
 
 def targets(cfg: EnvConfig, received: jax.Array, trail: jax.Array | None) -> jax.Array:
     """Each follower's virtual target [N, 2] from its received pose [N, 3] (and trail [N, K, 2])."""
-    if cfg.follower_topology == "predecessor":
+    if cfg.topology == "predecessor":
         return jax.vmap(fol.virtual_target, in_axes=(0, None))(received, cfg.d_des)
     paths = jnp.concatenate([received[:, None, :2], trail], 1)  # [N, K + 1, 2]
     return jax.vmap(fol.point_along_path)(paths, arcs(cfg))
@@ -114,7 +114,7 @@ def targets(cfg: EnvConfig, received: jax.Array, trail: jax.Array | None) -> jax
 def start_trail(cfg: EnvConfig, leader: jax.Array, followers: jax.Array) -> jax.Array | None:
     """The leader topology's first trail [N, K, 2]: crumbs every trail spacing along the start chain; None
     under the predecessor topology (an empty leaf would do, but orbax cannot checkpoint zero-size arrays)."""
-    if cfg.follower_topology != "leader":
+    if cfg.topology != "leader":
         return None
     at = trail_spacing(cfg) * jnp.arange(1, cfg.trail_length + 1, dtype=jnp.float32)
     path = jax.vmap(fol.point_along_path, in_axes=(None, 0))(chain_path(leader, followers), at)

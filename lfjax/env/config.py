@@ -49,14 +49,17 @@ class EnvConfig:
     reward: RewardConfig = dataclasses.field(default_factory=RewardConfig)
     # Platoons (world.md §17)
     num_followers: int = 1  # N followers in a chain behind the leader
-    follower_topology: str = "predecessor"  # "predecessor": i tracks robot i−1; "leader": all track the leader
+    # "predecessor": i tracks robot i−1; "leader": all track the leader; "auto": predecessor for one follower (the
+    # paper's), leader for more (the string-stable choice, docs/platoons.md); read it as `topology`
+    follower_topology: str = "auto"
     # "pd": eq. 4 on the newest message (the paper's); "pd_predict": eq. 4 on the sender's pose dead-reckoned
     # through lost messages (graceful degradation, §17; the same as "pd" while nothing is lost); "cacc": the
     # leader–predecessor cooperative law (§17): two links per follower (the leader's, the predecessor's), the
     # target's sender's speed as feed-forward and a gap law on the predecessor, dead-reckoned through losses;
     # "dcacc": "cacc" fused with each follower's own measurement of its predecessor, degrading to ACC on it when
-    # the leader's messages go stale, and holding still at the start until the gap ahead opens (§17)
-    follower_law: str = "pd"
+    # the leader's messages go stale, and holding still at the start until the gap ahead opens (§17); "auto": pd
+    # for one follower (the paper's, its bits unchanged), dcacc for more (the best measured); read it as `law`
+    follower_law: str = "auto"
     cacc_k_ff: float = 1.0  # "cacc": gain on the target's sender's estimated speed added to eq. 4's v
     cacc_k_gap: float = 1.0  # "cacc": 1/s, the gap law's speed cap v_pred + k_gap·(gap − cacc_min_gap)
     cacc_min_gap: float = 0.7  # "cacc": m, the centre distance to the predecessor the gap law closes to
@@ -94,7 +97,22 @@ class EnvConfig:
     @property
     def trail_length(self) -> int:
         """Breadcrumbs per follower in the leader topology (enough for N·d_des of path), 0 otherwise."""
-        return int(math.ceil(self.num_followers / TRAIL_SPACING)) + 2 if self.follower_topology == "leader" else 0
+        return int(math.ceil(self.num_followers / TRAIL_SPACING)) + 2 if self.topology == "leader" else 0
+
+    @property
+    def law(self) -> str:
+        """The follower law in force: `follower_law`, with "auto" read as pd for one follower, dcacc for more."""
+        if self.follower_law != "auto":
+            return self.follower_law
+        return "pd" if self.num_followers == 1 else "dcacc"
+
+    @property
+    def topology(self) -> str:
+        """The topology in force: `follower_topology`, with "auto" read as predecessor for one follower, leader
+        for more."""
+        if self.follower_topology != "auto":
+            return self.follower_topology
+        return "predecessor" if self.num_followers == 1 else "leader"
 
     def validate(self) -> None:
         """Raise `ValueError` naming the field and its allowed range."""
@@ -130,8 +148,8 @@ class EnvConfig:
         need("target_mode", self.target_mode in ("milestones", "goal"), "one of ['goal', 'milestones']")
         need("num_followers", isinstance(self.num_followers, int) and not isinstance(self.num_followers, bool)
              and 1 <= self.num_followers <= MAX_FOLLOWERS, f"an int in [1, {MAX_FOLLOWERS}]")
-        need("follower_topology", self.follower_topology in TOPOLOGIES, f"one of {sorted(TOPOLOGIES)}")
-        need("follower_law", self.follower_law in FOLLOWER_LAWS, f"one of {sorted(FOLLOWER_LAWS)}")
+        need("follower_topology", self.follower_topology in TOPOLOGIES + ("auto",), f"one of {sorted(TOPOLOGIES + ('auto',))}")
+        need("follower_law", self.follower_law in FOLLOWER_LAWS + ("auto",), f"one of {sorted(FOLLOWER_LAWS + ('auto',))}")
         need("success_mode", self.success_mode in SUCCESS_MODES, f"one of {sorted(SUCCESS_MODES)}")
         need("follower_obs", self.follower_obs in FOLLOWER_OBS, f"one of {sorted(FOLLOWER_OBS)}")
         need("velocity_obs", isinstance(self.velocity_obs, bool), "a bool")

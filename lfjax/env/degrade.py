@@ -50,11 +50,17 @@ class Feed(NamedTuple):
     predecessor_speed: jax.Array  # [N]
 
 
+def footsteps(cfg: EnvConfig) -> int:
+    """Breadcrumbs K of a follower's measured footsteps: the leader topology's trail length, or (predecessor
+    topology, which keeps no trail) enough to cover d_des."""
+    return cfg.trail_length or int(1 / TRAIL_SPACING) + 2
+
+
 def start(cfg: EnvConfig, leader: jax.Array, followers: jax.Array) -> SensingState:
     """At reset: the footsteps run from each predecessor's start position through the follower's own (so the
     ACC target is where the follower stands), nothing is stale, nobody is released."""
     ahead = sensing.predecessors(leader, followers)  # [N, 3]
-    at = TRAIL_SPACING * cfg.d_des * jnp.arange(1, cfg.trail_length + 1, dtype=jnp.float32)  # [K]
+    at = TRAIL_SPACING * cfg.d_des * jnp.arange(1, footsteps(cfg) + 1, dtype=jnp.float32)  # [K]
     line = jnp.stack([ahead[:, :2], followers[:, :2]], 1)  # [N, 2, 2]
     trail = jax.vmap(lambda pts: jax.vmap(fol.point_along_path, in_axes=(None, 0))(pts, at))(line)  # [N, K, 2]
     n = cfg.num_followers

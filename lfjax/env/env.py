@@ -199,13 +199,13 @@ class LeaderFollowerEnv:
             delay_arrival=jnp.zeros((m, length_), jnp.int32),  # the start fill counts as received at step 0
             received=sent, received_step=jnp.zeros((m,), jnp.int32), trail=trail, leader_arrived=false,
             velocity=velocity, command_history=history, robot_dynamics=robot_dynamics, link_bad=link_bad,
-            sensing=dg.start(cfg, leader, follower) if cfg.follower_law == "dcacc" else None,
+            sensing=dg.start(cfg, leader, follower) if cfg.law == "dcacc" else None,
             **self._start_estimate(sent),
         )
 
     def _start_estimate(self, sent: jax.Array) -> dict:
         """The graceful-degradation law's state at reset: the start fill as both messages (no motion)."""
-        if self.config.follower_law == "pd":
+        if self.config.law == "pd":
             return {}
         zero = jnp.zeros(sent.shape[:1], jnp.int32)
         return dict(received_prev=sent, received_prev_step=zero, link_estimate=sent)
@@ -312,20 +312,20 @@ class LeaderFollowerEnv:
             state.delay_buffer, state.delay_head, state.delay_arrival, state.received, state.received_step,
             chain.senders(cfg, state.leader, state.follower), state.step_count + 1, delay, lost)
         trail = state.trail
-        if cfg.follower_topology == "leader":
+        if cfg.topology == "leader":
             trail = jax.vmap(fol.trail_push, in_axes=(0, 0, None))(trail, chain.reference(cfg, received)[:, :2],
                                                                    chain.trail_spacing(cfg))
         prev, prev_step, estimate, senders = state.received_prev, state.received_prev_step, None, received
-        if cfg.follower_law != "pd":  # both other laws dead-reckon every link through lost messages
+        if cfg.law != "pd":  # both other laws dead-reckon every link through lost messages
             prev, prev_step = fol.shift_history(state.received, state.received_step, received_step, prev, prev_step)
             estimate = senders = fol.dead_reckon(received, received_step, prev, prev_step, state.step_count + 1,
                                                  params.delay_max, cfg.dt)
         feed, sensed, n = None, None, cfg.num_followers
         targets = chain.targets(cfg, chain.reference(cfg, senders), trail)
-        if cfg.follower_law in COOPERATIVE_LAWS:  # the target sender's speed; each predecessor's pose and speed
+        if cfg.law in COOPERATIVE_LAWS:  # the target sender's speed; each predecessor's pose and speed
             v, _ = fol.sender_velocity(received, received_step, prev, prev_step, cfg.dt)  # [2N]
             feed = (chain.reference(cfg, v), estimate[n:], v[n:])
-        if cfg.follower_law == "dcacc":  # fused with the on-board measurement, ACC once the reference is stale
+        if cfg.law == "dcacc":  # fused with the on-board measurement, ACC once the reference is stale
             t = state.step_count + 1
             sent_at = chain.reference(cfg, received_step)  # [N] the reference link's newest message
             stale = t - sent_at > params.delay_max + cfg.dcacc_stale_steps
@@ -341,7 +341,7 @@ class LeaderFollowerEnv:
         cfg = self.config
         errors = jax.vmap(fol.point_errors)(state.follower, links.targets)  # [N, 3]
         gains = (cfg.dt, cfg.k_vp, cfg.k_vd, cfg.k_wp, cfg.k_wd, cfg.follower_v_max, cfg.follower_omega_max)
-        if cfg.follower_law in COOPERATIVE_LAWS:
+        if cfg.law in COOPERATIVE_LAWS:
             law = lambda e, e_prev, pose, *feed: fol.cacc_command(  # noqa: E731
                 e, e_prev, pose, *feed, *gains, cfg.cacc_k_ff, cfg.cacc_k_gap, cfg.cacc_min_gap)
             v_f, omega_f = jax.vmap(law)(errors, state.follower_errors, state.follower, *links.feed)

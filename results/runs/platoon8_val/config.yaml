@@ -48,10 +48,15 @@ env:
     collision: 100.0
   num_followers: 8
   follower_topology: leader
-  follower_law: cacc
+  follower_law: dcacc
   cacc_k_ff: 1.0
   cacc_k_gap: 1.0
   cacc_min_gap: 0.7
+  dcacc_stale_steps: 10
+  dcacc_blend_rate: 0.2
+  start_release_gap: 0.15
+  dcacc_lookahead: 0.3
+  sense_fov: 4.71238898038469
   success_mode: platoon
   follower_obs: first_and_last
   bursts: true
@@ -121,12 +126,18 @@ channel:
   - 1
   - 8
 run:
-  name: platoon8
-  label: platoon8 (ours)
+  name: platoon8_dcacc
+  label: platoon8, dcacc followers (ours)
   group: ours
   chunk_steps: 320
   checkpoint_every: 10
-  snapshot_every: 4
+  snapshot_every: 0
+  validate_every: 4
+  validate_episodes: 256
+  validate_min_success: 0.5
+  stop_when_solved: false
+  confirm_episodes: 0
+  stop_success: 0.99
   success_window: 100
 frame_stack: 3
 num_envs: 256
