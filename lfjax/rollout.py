@@ -35,7 +35,7 @@ def rollout_parser(prog: str = "lfjax rollout") -> argparse.ArgumentParser:
     ap.add_argument("--topology", default=None, choices=("predecessor", "leader"))
     ap.add_argument("--success-mode", default=None, choices=("leader", "platoon"))
     ap.add_argument("--follower-law", default=None, choices=("pd", "pd_predict", "cacc", "dcacc"), help="world.md §17")
-    ap.add_argument("--packet-loss", type=float, default=0.0, help="each link's loss rate, in [0, 1)")
+    ap.add_argument("--packet-loss", type=float, default=0.0, help="each link's loss rate, in [0, 1] (1: every message lost)")
     ap.add_argument("--burst-length", type=float, default=0.0,
                     help="mean length of a loss burst in messages (Gilbert–Elliott; 0: independent losses)")
     return ap
@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None, prog: str = "lfjax rollout") -> int:
     ap = rollout_parser(prog)
     args = ap.parse_args(argv)
     for name, ok, allowed in (("--every", args.every >= 1, "an int in [1, inf)"), ("--fps", args.fps > 0, "in (0, inf)"),
-                              ("--packet-loss", 0.0 <= args.packet_loss < 1.0, "in [0, 1)"),
+                              ("--packet-loss", 0.0 <= args.packet_loss <= 1.0, "in [0, 1]"),
                               ("--burst-length", args.burst_length >= 0.0, "in [0, inf)")):
         if not ok:
             ap.error(f"{name} must be {allowed}, got {getattr(args, name[2:].replace('-', '_'))}")

@@ -65,7 +65,7 @@ def figure(rows: list[dict], path: Path) -> None:
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
     names = list(dict.fromkeys((r["follower_law"], r["topology"]) for r in rows))
-    styles = {ch: s for ch, s in zip(dict.fromkeys((r["packet_loss"], r["burst_length"]) for r in rows), ("-", "--", ":"))}
+    styles = {ch: s for ch, s in zip(dict.fromkeys((r["packet_loss"], r["burst_length"]) for r in rows), ("-", "--", ":", "-."))}
     for r in rows:
         colour = f"C{names.index((r['follower_law'], r['topology']))}"
         ch = (r["packet_loss"], r["burst_length"])

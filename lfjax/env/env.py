@@ -47,7 +47,7 @@ LEADER_ONLY_TERMS = ("r_prog", "r_orient", "r_vel", "r_check", "r_smooth", "r_li
 @struct.dataclass
 class EnvState:
     """One env's state; every leaf is an array (batched along a leading axis inside a vmap). N followers,
-    M = `chain.num_links` links (N; 2N under "cacc"), L = tau_delay + 1 buffer slots, K = `EnvConfig.trail_length`
+    M = `chain.num_links` links (N; 2N under "cacc", "dcacc"), L = tau_delay + 1 buffer slots, K = `EnvConfig.trail_length`
     breadcrumbs."""
 
     leader: jax.Array  # [3] (x, y, θ)
@@ -78,7 +78,7 @@ class EnvState:
     command_history: jax.Array | None = None  # [R, MAX_LAG_STEPS + 1, 2] each robot's commands, newest first
     robot_dynamics: dyn.RobotDynamics | None = None  # this episode's [R] limits, lags and time constants
     link_bad: jax.Array | None = None  # [M] bool, each link's Gilbert–Elliott state (EnvConfig.bursts; §17)
-    # follower_law "pd_predict" or "cacc" (§17); None with "pd": the message before the newest, and the sender poses used
+    # every law but "pd" (§17; None with "pd"): the message before the newest, and the sender poses used
     received_prev: jax.Array | None = None  # [M, 3]
     received_prev_step: jax.Array | None = None  # [M] int32
     link_estimate: jax.Array | None = None  # [M, 3] each link's estimate of its sender's pose
