@@ -207,11 +207,14 @@ def _float_text(field: str, text: str) -> float:
 
 
 def to_dict(cfg: Any) -> dict:
-    """Plain nested dict of a config (tuples as lists), the form written to YAML."""
+    """Plain nested dict of a config (tuples as lists), the form written to YAML. An env's "auto" follower law
+    and topology are written as what they are for its N, so a record says which law ran."""
     out = {}
     for f in dataclasses.fields(cfg):
         v = getattr(cfg, f.name)
         out[f.name] = to_dict(v) if dataclasses.is_dataclass(v) else (list(v) if isinstance(v, tuple) else v)
+    if isinstance(cfg, EnvConfig):
+        out["follower_law"], out["follower_topology"] = cfg.law, cfg.topology
     return out
 
 

@@ -99,6 +99,19 @@ class EnvConfig:
         """Breadcrumbs per follower in the leader topology (enough for N·d_des of path), 0 otherwise."""
         return int(math.ceil(self.num_followers / TRAIL_SPACING)) + 2 if self.topology == "leader" else 0
 
+    def _identity(self) -> tuple:
+        """The fields with "auto" read as what it is for this N: configs of one world compare (and hash) equal,
+        so a record that names the law is the config that said "auto"."""
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        values.update(follower_law=self.law, follower_topology=self.topology)
+        return tuple(values.values())
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self._identity() == other._identity()
+
+    def __hash__(self) -> int:
+        return hash(self._identity())
+
     @property
     def law(self) -> str:
         """The follower law in force: `follower_law`, with "auto" read as pd for one follower, dcacc for more."""
