@@ -341,9 +341,10 @@ def _update_bar(bar: Any, learner: Learner, config: TrainConfig, metrics: dict, 
         bar.lfjax_val = {"val": f"{np.min(metrics['val_best']):.3f}",
                          "solved": f"{int(np.sum(metrics['val_solved']))}/{len(metrics['val_solved'])}"}
     val = getattr(bar, "lfjax_val", {})
-    bar.set_postfix(phase=int(np.max(metrics["phase"])), eps=f"{np.mean(metrics['epsilon']):.3f}",
-                    success=f"{np.mean(metrics['success_window']):.2f}", steps_s=f"{sps:,.0f}", **val)
-    bar.refresh()
+    phase = {"phase": int(np.max(metrics["phase"]))} if config.curriculum.enabled else {}  # none without one
+    bar.set_postfix(**phase, eps=f"{np.mean(metrics['epsilon']):.3f}", success=f"{np.mean(metrics['success_window']):.2f}",
+                    steps_s=f"{sps:,.0f}", **val, refresh=False)
+    bar.refresh()  # once: set_postfix would draw the bar a second time
 
 
 def _checkpoint(mngr: Any, chunk: int, carry: Any, vstate: Any) -> int:

@@ -314,3 +314,24 @@ def test_training_distribution_follows_the_paper_curriculum(paper_learner, episo
     # and the geometries drawn from it carry those widths and d_coll
     p = dist.sample(jax.random.PRNGKey(episodes))
     np.testing.assert_allclose([float(p.d_coll), float(p.gap_width), float(p.door_width)], [d_coll, gap, door], atol=1e-5)
+
+
+@pytest.mark.parametrize("curriculum", [True, False])
+def test_the_progress_bar_draws_once_per_chunk_and_names_a_phase_only_with_a_curriculum(curriculum):
+    import io
+    from types import SimpleNamespace
+
+    from tqdm import tqdm
+
+    from lfjax.experiment import _update_bar
+
+    config = load_config("configs/pqn.yaml", {"curriculum": {"enabled": curriculum}})
+    learner = SimpleNamespace(budget_metric="env_steps", budget=1000)
+    metrics = {"env_steps": np.array([100, 120]), "live_steps": np.array([32, 32]), "phase": np.array([3, 3]),
+               "epsilon": np.array([0.5, 0.5]), "success_window": np.array([0.1, 0.2])}
+    log = io.StringIO()
+    bar = tqdm(total=1000, file=log, desc="tiny", mininterval=0)
+    before = log.getvalue().count("tiny")
+    _update_bar(bar, learner, config, metrics, chunk_s=1.0)
+    assert log.getvalue().count("tiny") - before == 1  # one line per update in a log
+    assert ("phase=3" in log.getvalue()) == curriculum
