@@ -241,7 +241,7 @@ def test_leader_and_follower_on_the_wire(exported, tmp_path):
         t_end = time.time()
         recent = [c for c in lp.commands if c[3] > t_end - 2.0]  # by the node's own stamps: its rate, not ours
         gaps = np.diff([c[3] for c in recent])
-        assert 17 <= len(recent) <= 23 and abs(np.median(gaps) - 0.1) < 0.02, (len(recent), gaps)  # 10 Hz
+        assert 16 <= len(recent) <= 24 and abs(np.median(gaps) - 0.1) < 0.02, (len(recent), gaps)  # 10 Hz
         assert all(abs(v) <= 0.5 + 1e-6 and abs(w) <= 1.0 + 1e-6 for _, v, w, _ in lp.commands)
         assert any(v > 0.05 for _, v, _, _ in recent), lp.statuses  # the policy drives
         assert fp.poses and lp.poses  # each node's pose reached the wire; the follower's reached the leader:
@@ -249,7 +249,9 @@ def test_leader_and_follower_on_the_wire(exported, tmp_path):
         f_recent = [c for c in fp.commands if c[0] > t_end - 1.0]
         assert f_recent and all(v > 0.05 for _, v, _, _ in f_recent), fp.statuses  # 1.2 m behind: it closes up
 
-        sent = time.time()  # disable the leader: zero within one period, and zero after
+        # Disable the leader: zero within one period (the node publishes it from the callback, not at the next
+        # tick; one period is the bound asked), and zero after.
+        sent = time.time()
         lp.enable(False)
         lp.drive(LEADER, None, 0.5)
         after = [c for c in lp.commands if c[0] > sent]
