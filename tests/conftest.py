@@ -1,5 +1,9 @@
 import os
+import subprocess
+import sys
+from pathlib import Path
 
+import pytest
 from hypothesis import settings
 
 # Tests run on CPU; a persistent compilation cache keeps repeated compiles cheap across test files.
@@ -20,3 +24,16 @@ HEAVY_FIRST = ("test_train.py", "test_scripts.py", "test_pqn.py", "test_evaluate
 def pytest_collection_modifyitems(items):
     rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(HEAVY_FIRST)))  # stable: file order kept within
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory) -> Path:
+    """The committed pqn seed 0, exported by the repository's exporter (a module that needs the ONNX graph too
+    defines its own)."""
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path_factory.mktemp("exported") / "pqn_seed0"
+    r = subprocess.run([sys.executable, str(root / "scripts" / "export_policy.py"), "--run",
+                        str(root / "results" / "runs" / "pqn" / "seed0"), "--out", str(out)],
+                       capture_output=True, text=True, timeout=120, cwd=root)
+    assert r.returncode == 0, r.stdout + r.stderr[-2000:]
+    return out

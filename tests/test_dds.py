@@ -35,7 +35,6 @@ from lfjax_ros2 import dds, dds_msgs  # noqa: E402
 from lfjax_ros2.core import fill_pose, pose_of_transform  # noqa: E402
 from lfjax_ros2.probe import Probe, launch  # noqa: E402
 
-SOURCE = ROOT / "results" / "runs" / "pqn" / "seed0"
 STORE = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_HUMBLE)
 
 
@@ -69,34 +68,29 @@ def _draw(desc: Any, rng: random.Random) -> Any:
     return [_draw(inner, rng) for _ in range(n)]
 
 
-def to_rosbags(type_name: str, values: dict[str, Any]) -> Any:
+def build(type_name: str, values: dict[str, Any], make: Any, array: Any) -> Any:
+    """A message of `type_name` from drawn values, through rosbags' definition of it: `make(type_name, fields)`
+    builds each (sub)message, `array(base, values)` each sequence or array of a primitive type."""
     _, fields = STORE.fielddefs[type_name]
     out = {}
     for name, (kind, spec) in fields:
         v = values[name]
         if kind.name == "NAME":
-            v = to_rosbags(spec, v)
+            v = build(spec, v, make, array)
         elif kind.name in ("SEQUENCE", "ARRAY"):
             inner_kind, inner = spec[0]
-            if inner_kind.name == "NAME":
-                v = [to_rosbags(inner, item) for item in v]
-            else:
-                v = np.asarray(v, {"float32": np.float32, "float64": np.float64}.get(inner[0], np.int64))
+            v = [build(inner, item, make, array) for item in v] if inner_kind.name == "NAME" else array(inner[0], v)
         out[name] = v
-    return STORE.types[type_name](**out)
+    return make(type_name, out)
+
+
+def to_rosbags(type_name: str, values: dict[str, Any]) -> Any:
+    dtype = lambda base: {"float32": np.float32, "float64": np.float64}.get(base, np.int64)  # noqa: E731
+    return build(type_name, values, lambda t, f: STORE.types[t](**f), lambda base, v: np.asarray(v, dtype(base)))
 
 
 def to_idl(type_name: str, values: dict[str, Any]) -> Any:
-    _, fields = STORE.fielddefs[type_name]
-    out = {}
-    for name, (kind, spec) in fields:
-        v = values[name]
-        if kind.name == "NAME":
-            v = to_idl(spec, v)
-        elif kind.name == "SEQUENCE" and spec[0][0].name == "NAME":
-            v = [to_idl(spec[0][1], item) for item in v]
-        out[name] = v
-    return dds_msgs.MESSAGES[type_name](**out)
+    return build(type_name, values, lambda t, f: dds_msgs.MESSAGES[t](**f), lambda base, v: v)
 
 
 @pytest.mark.parametrize("type_name", sorted(dds_msgs.MESSAGES))
@@ -188,15 +182,6 @@ def test_tf_buffer_composes_chains_and_refuses_unjoined_frames():
 
 # ----------------------------------------------------------------------------------------------------------
 # Processes on the wire
-
-
-@pytest.fixture(scope="module")
-def exported(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("dds") / "pqn_seed0"
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "export_policy.py"), "--run", str(SOURCE), "--out",
-                        str(out)], capture_output=True, text=True, timeout=120, cwd=ROOT)
-    assert r.returncode == 0, r.stdout + r.stderr[-2000:]
-    return out
 
 
 def domain() -> int:

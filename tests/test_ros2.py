@@ -64,9 +64,6 @@ from lfjax_ros2.standin import (  # noqa: E402
     _module,
 )
 
-SOURCE = ROOT / "results" / "runs" / "pqn" / "seed0"
-
-
 # ----------------------------------------------------------------------------------------------------------
 # Stand-in ROS (lfjax_ros2.standin): messages as dataclasses with the ROS fields, a Node that records what it
 # was asked for.
@@ -81,16 +78,6 @@ def ros(monkeypatch):
     from lfjax_ros2 import ros as adapter
 
     return adapter.load()
-
-
-@pytest.fixture(scope="module")
-def exported(tmp_path_factory) -> Path:
-    """The committed pqn seed 0, exported by the repository's exporter."""
-    out = tmp_path_factory.mktemp("ros2") / "pqn_seed0"
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "export_policy.py"), "--run", str(SOURCE), "--out",
-                        str(out)], capture_output=True, text=True, timeout=120, cwd=ROOT)
-    assert r.returncode == 0, r.stdout + r.stderr[-2000:]
-    return out
 
 
 # ----------------------------------------------------------------------------------------------------------

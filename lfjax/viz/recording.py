@@ -6,10 +6,9 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 from matplotlib.collections import LineCollection
 
-from lfjax.viz.draw import COLORS, setup_axes
+from lfjax.viz.draw import COLORS, beam_segments, setup_axes
 
 
 def draw_recording(ax_world: Any, ax_cmd: Any, rec: dict[str, Any], scans_at: tuple[float, ...] = (0.25, 0.5, 0.75)) -> None:
@@ -20,13 +19,11 @@ def draw_recording(ax_world: Any, ax_cmd: Any, rec: dict[str, Any], scans_at: tu
         leader = name == "leader"
         ax_world.plot(poses[:, 0], poses[:, 1], lw=1.3, ls="-" if leader else ":", zorder=4,
                       color=COLORS["leader" if leader else "follower"], label=f"/{name}/odom")
-    lead = rec["poses"]["leader"]
+    lead, fov = rec["poses"]["leader"], float(rec["scan_angles"][-1] - rec["scan_angles"][0])  # symmetric beams
     for frac in scans_at:
         t = int(round(frac * (len(rec["ranges"]) - 1)))
-        ang = lead[t, 2] + rec["scan_angles"]
-        ends = lead[t, :2] + rec["ranges"][t][:, None] * np.stack([np.cos(ang), np.sin(ang)], -1)
-        segs = np.stack([np.broadcast_to(lead[t, :2], ends.shape), ends], 1)
-        ax_world.add_collection(LineCollection(segs, colors=COLORS["beam"], linewidths=0.6, alpha=0.7, zorder=2))
+        ax_world.add_collection(LineCollection(beam_segments(lead[t], rec["ranges"][t], fov), colors=COLORS["beam"],
+                                               linewidths=0.6, alpha=0.7, zorder=2))
     ax_world.legend(fontsize=6.5, loc="lower right")
     setup_axes(ax_world)
     t = rec["times"][: len(rec["cmd"])]
