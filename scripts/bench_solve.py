@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -23,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from lfjax.tools.bench_solve import ROOT, _cache_env, _evaluate, _median
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,32 +118,6 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(summary))
     print(f"wrote {args.out}")
     return 0
-
-
-def _median(xs: list[float]) -> float | None:
-    return round(float(np.median(xs)), 1) if xs else None
-
-
-def _cache_env(mode: str) -> tuple[dict, callable]:
-    """The runs' environment for JAX's persistent compile cache (`lfjax.cli.compile_cache`) and a function that
-    says, before a run, whether the cache already holds programs ("warm") or not ("cold", "off")."""
-    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
-    if mode == "off":
-        return env | {"LFJAX_COMPILE_CACHE": "off"}, lambda: "off"
-    folder = Path(tempfile.mkdtemp(prefix="bench_solve_cache_")) if mode == "fresh" else Path(mode)
-    env["LFJAX_COMPILE_CACHE"] = str(folder)
-    return env, lambda: "warm" if folder.is_dir() and any(folder.iterdir()) else "cold"
-
-
-def _evaluate(seed_dir: Path, episodes: int) -> dict:
-    """Greedy success on Hard and fresh geometries with the evaluation key (in this process)."""
-    import jax
-
-    import lfjax
-    from lfjax.evaluate import EVAL_KEY
-
-    policy, key = lfjax.load_policy(seed_dir), jax.random.PRNGKey(EVAL_KEY)
-    return {g: lfjax.evaluate(policy, g, num_episodes=episodes, key=key) for g in ("hard", "generalization")}
 
 
 if __name__ == "__main__":

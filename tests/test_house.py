@@ -1,11 +1,15 @@
 """The house rules of the package: no module in `lfjax/` over 400 lines, no function over 60, so a newcomer
-reads each top to bottom."""
+reads each top to bottom; and a script is a thin door (flags, one call, printing) of at most 150 lines."""
 
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "lfjax"
-MAX_MODULE_LINES, MAX_FUNCTION_LINES = 400, 60
+SCRIPTS = PACKAGE.parent / "scripts"
+MAX_MODULE_LINES, MAX_FUNCTION_LINES, MAX_SCRIPT_LINES = 400, 60, 150
+# Scripts whose logic has not moved into the package yet, at most this long (they may shrink, not grow): their
+# functions are longer than the package allows (make_figures, bench_train) or they are test support (the fuzzers).
+NOT_YET_THIN = {"fuzz_nodes.py": 1153, "make_figures.py": 532, "fuzz_shield.py": 372, "bench_train.py": 322}
 
 
 def long_modules(root: Path = PACKAGE) -> list[str]:
@@ -37,3 +41,18 @@ def test_the_checks_see_a_long_module_and_a_long_function(tmp_path):
     (tmp_path / "long.py").write_text("def f():\n" + body + "\n" + "\n" * MAX_MODULE_LINES)
     assert long_functions(tmp_path) == [f"long.py:1 f: {MAX_FUNCTION_LINES + 1} lines"]
     assert long_modules(tmp_path) == [f"long.py: {MAX_FUNCTION_LINES + 1 + MAX_MODULE_LINES} lines"]
+
+
+def long_scripts(root: Path = SCRIPTS) -> list[str]:
+    return [f"{p.name}: {n} lines" for p in sorted(root.glob("*.py"))
+            if (n := len(p.read_text().splitlines())) > NOT_YET_THIN.get(p.name, MAX_SCRIPT_LINES)]
+
+
+def test_scripts_are_thin_doors():
+    assert long_scripts() == []
+
+
+def test_the_script_check_sees_a_long_script(tmp_path):
+    (tmp_path / "door.py").write_text("\n" * MAX_SCRIPT_LINES)
+    (tmp_path / "hall.py").write_text("\n" * (MAX_SCRIPT_LINES + 1))
+    assert long_scripts(tmp_path) == [f"hall.py: {MAX_SCRIPT_LINES + 1} lines"]
