@@ -3,6 +3,8 @@ site_description: >-
   Leader–follower navigation through a wall gap and a narrow door in pure JAX: a reproduction of a hybrid
   Dueling DDQN + PER + frame-stacking + curriculum paper, and a faster learner (PQN) for the same task.
 docs_dir: docs
+repo_url: https://github.com/lfjax/lfjax
+repo_name: lfjax/lfjax
 strict: true
 
 theme:
@@ -28,6 +30,9 @@ theme:
       toggle:
         icon: material/brightness-4
         name: Light mode
+
+extra_css:
+  - stylesheets/extra.css
 
 plugins:
   - search

@@ -1,10 +1,18 @@
 # The paper's full protocol (world.md §10–11): Dueling Double DQN + PER + 3-frame stacking + golden-ratio actions,
-# 12 envs, 40k episodes over the three-phase curriculum. Every other config inherits from this one.
+# 12 envs, 40k episodes over the three-phase curriculum, no validation inside training (the policy is the last
+# step's). The DQN configs inherit from this one; the default learner, PQN, is configs/pqn.yaml.
+algorithm: dqn
 run:
   name: full
   chunk_steps: 1000
   checkpoint_every: 10
   success_window: 100
+  validate_every: 0
+  validate_episodes: 256
+  validate_min_success: 0.0
+  stop_when_solved: false
+  stop_success: 0.99
+  confirm_episodes: 0
 episodes: 40000
 num_envs: 12
 frame_stack: 3

@@ -7,24 +7,37 @@
 # greedy policy plays 512 Hard and 512 fresh-geometry episodes on the validation key, and the best is kept as
 # the policy. Training stops once both reach 99.6% (at most 2 failures in 512 each: a margin over the 99%
 # standard) and 512 other episodes per geometry confirm it. The same recipe trained to its budget with its
-# last step kept: configs/pqn_budget.yaml; the recipe search: docs/pqn.md.
-inherit: paper.yaml
+# last step kept: configs/pqn_budget.yaml; the recipe search: docs/pqn.md. These are TrainConfig's defaults
+# (lfjax/config.py), written out; the paper's DQN is configs/paper.yaml.
+algorithm: pqn
 run:
   name: pqn
   label: pqn (PQN)
   group: PQN
   chunk_steps: 320  # 10 rollouts per compiled chunk
   checkpoint_every: 10
+  success_window: 100
   validate_every: 1
   validate_episodes: 512
   validate_min_success: 0.5
   stop_when_solved: true
   stop_success: 0.996
   confirm_episodes: 512
-algorithm: pqn
 num_envs: 256
+frame_stack: 3
+env:
+  action_table: golden_ratio
+  collision_mode: lidar
+  target_mode: milestones
 curriculum:
   enabled: false
+agent:  # the network and γ (the DQN's learning fields in this section are not read by PQN)
+  dueling: true
+  layer_norm: true
+  hidden: 256
+  num_layers: 3
+  head_hidden: 128
+  gamma: 0.99
 pqn:
   total_env_steps: 3000000
   rollout_steps: 32

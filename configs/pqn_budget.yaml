@@ -6,17 +6,35 @@
 # results/runs/pqn_budget/ (trained as `pqn` before the rename: run.name and run.label say how a run is reported,
 # not what it trains). The PQN variants and ablations (pqn_*.yaml) inherit this file, the recipe they were
 # measured with.
-inherit: paper.yaml
+algorithm: pqn
 run:
   name: pqn_budget
   label: pqn_budget (PQN before the search, the last step)
   group: PQN
   chunk_steps: 320  # 10 rollouts per compiled chunk
   checkpoint_every: 10
-algorithm: pqn
+  success_window: 100
+  validate_every: 0  # no validation inside training: the policy is the last step's
+  validate_episodes: 256
+  validate_min_success: 0.0
+  stop_when_solved: false
+  stop_success: 0.99
+  confirm_episodes: 0
 num_envs: 256
+frame_stack: 3
+env:
+  action_table: golden_ratio
+  collision_mode: lidar
+  target_mode: milestones
 curriculum:
   enabled: false
+agent:  # the network and γ (the DQN's learning fields in this section are not read by PQN)
+  dueling: true
+  layer_norm: true
+  hidden: 256
+  num_layers: 3
+  head_hidden: 128
+  gamma: 0.99
 pqn:
   total_env_steps: 3000000
   rollout_steps: 32

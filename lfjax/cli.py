@@ -128,7 +128,7 @@ def train(argv: list[str] | None = None, prog: str = "lfjax train") -> int:
         if args.print_config:
             import yaml
 
-            from lfjax.learners import config_record
+            from lfjax.run_files import config_record
 
             print(yaml.safe_dump(config_record(config), sort_keys=False), end="")
             return 0

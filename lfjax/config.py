@@ -20,6 +20,7 @@ from lfjax.env.config import EnvConfig
 from lfjax.env.curriculum import CurriculumConfig
 from lfjax.env.geometry import ChannelDistribution
 from lfjax.env.reward import RewardConfig
+from lfjax.learners import validate_learner
 from lfjax.validation import validate
 
 
@@ -109,25 +110,25 @@ class RunConfig:
     """How a run is executed and recorded, not what it trains (the `run:` section): its name and results row,
     the compiled loop's chunks, checkpoints, policy snapshots and the running success window."""
 
-    name: str = "full"  # the run's name: its default output folder ($LFJAX_RUNS/<name>) and its variant
+    name: str = "pqn"  # the run's name: its default output folder ($LFJAX_RUNS/<name>) and its variant
     label: str = ""  # the variant's row label in results tables and figures; empty: its `name`
     group: str = ""  # the results group it is reported in ("paper protocol", "PQN", "ours"); empty: none
-    chunk_steps: int = 500  # vector steps per compiled chunk (host round-trip granularity)
+    chunk_steps: int = 320  # vector steps per compiled chunk (host round-trip granularity; PQN: whole rollouts)
     checkpoint_every: int = 10  # chunks between checkpoints
     snapshot_every: int = 0  # chunks between policy snapshots (seed<k>/snapshots/) for validation; 0 = none
     # chunks between greedy validations of every member on Hard and fresh geometries (lfjax.validator), its
-    # best parameters kept as the policy; 0 = none (the policy: the final parameters)
-    validate_every: int = 0
-    validate_episodes: int = 256  # validation episodes per geometry, on the validation key
+    # best parameters kept as the policy; 0 = none (the policy: the final parameters, as the paper keeps)
+    validate_every: int = 1
+    validate_episodes: int = 512  # validation episodes per geometry, on the validation key
     # validate only once some member's running training success (success_window episodes) reaches this (0: always)
-    validate_min_success: float = 0.0
-    stop_when_solved: bool = False  # freeze a member once a validation reaches stop_success on both geometries
+    validate_min_success: float = 0.5
+    stop_when_solved: bool = True  # freeze a member once a validation reaches stop_success on both geometries
     # episodes per geometry of a second validation set, played only when a validation reaches stop_success: a member
     # counts as solved when both sets do (0: no confirmation)
-    confirm_episodes: int = 0
+    confirm_episodes: int = 512
     # the validation success on both geometries that counts as solved (≥ the solved standard, 0.99; above it is a
-    # margin for the noise of the evaluation that reports on other episodes)
-    stop_success: float = 0.99
+    # margin for the noise of the evaluation that reports on other episodes: 0.996 allows 2 failures in 512)
+    stop_success: float = 0.996
     success_window: int = 100  # episodes in the running success rate
 
 
@@ -144,23 +145,29 @@ class TrainConfig:
         learner  `algorithm` (a name in `lfjax.learners.REGISTRY`) and its own section: `pqn`, or the DQN's
                  `episodes`, `replay`, `exploration` and `agent`'s learning fields; `agent`'s network fields,
                  `frame_stack` and `num_envs` serve every learner
-    A run's record (`lfjax.learners.config_record`) holds only what its learner reads."""
+    A run's record (`lfjax.run_files.config_record`) holds only what its learner reads.
 
-    algorithm: str = "dqn"  # a name in lfjax.learners.REGISTRY: "dqn" (the paper's learner), "pqn"
+    The defaults are the default run, PQN as `configs/pqn.yaml` writes it out (a test holds the two equal); the
+    DQN's own sections (`episodes`, `replay`, `exploration`, `agent`'s learning fields) default to the paper's
+    values, and `configs/paper.yaml` names the rest of the paper's protocol."""
+
+    algorithm: str = "pqn"  # a name in lfjax.learners.REGISTRY: "pqn" (the default), "dqn" (the paper's learner)
     pqn: PQNConfig = dataclasses.field(default_factory=PQNConfig)  # used when algorithm is "pqn"
     env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
-    curriculum: CurriculumConfig = dataclasses.field(default_factory=CurriculumConfig)
+    # off: every episode a fresh full-strength geometry (the paper's three phases: configs/paper.yaml)
+    curriculum: CurriculumConfig = dataclasses.field(default_factory=lambda: CurriculumConfig(enabled=False))
     agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)
     replay: ReplayConfig = dataclasses.field(default_factory=ReplayConfig)
     exploration: ExplorationConfig = dataclasses.field(default_factory=ExplorationConfig)
     channel: ChannelConfig = dataclasses.field(default_factory=ChannelConfig)  # training channel randomisation
     run: RunConfig = dataclasses.field(default_factory=RunConfig)
     frame_stack: int = 3  # observation frames the policy sees, newest first
-    num_envs: int = 12  # parallel envs per seed
+    num_envs: int = 256  # parallel envs per seed (the paper: 12)
     episodes: int = 40_000  # DQN's budget per seed, counted over its parallel envs (PQN: pqn.total_env_steps)
 
     def __post_init__(self) -> None:
         validate(self)
+        validate_learner(self)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -268,6 +275,12 @@ def from_dict(data: dict) -> TrainConfig:
     return _from_dict(TrainConfig, upgrade_layout(data), "")
 
 
+def from_record(data: dict) -> TrainConfig:
+    """The config a run recorded (`run.json`, `config.yaml`). A record written before `algorithm` existed is the
+    DQN's, the only learner then, though the default is now PQN."""
+    return from_dict({"algorithm": "dqn", **data})
+
+
 def load_config(path: str | Path, overrides: dict | None = None) -> TrainConfig:
     """Load a YAML config (a path or a shipped name, following `inherit:`), apply nested `overrides`, validate."""
     data = _load_yaml(resolve_config(path))
@@ -320,5 +333,5 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
 
 
 __all__ = ["AgentConfig", "ChannelConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
-           "RewardConfig", "RunConfig", "TrainConfig", "available_configs", "config_diff", "from_dict",
+           "RewardConfig", "RunConfig", "TrainConfig", "available_configs", "config_diff", "from_dict", "from_record",
            "load_config", "resolve_config", "to_dict", "upgrade_layout"]

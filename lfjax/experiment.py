@@ -30,13 +30,12 @@ from typing import Any
 
 import jax
 import numpy as np
-import yaml
 from jax.sharding import NamedSharding
 
 from lfjax import distributed, validator
 from lfjax.batch import over_seeds, place, seed_mesh
-from lfjax.config import TrainConfig, config_diff, from_dict
-from lfjax.learners import Learner, config_record, make_learner
+from lfjax.config import TrainConfig, config_diff, from_record
+from lfjax.learners import REGISTRY, Learner, make_learner
 from lfjax.monitor import TensorBoardWriter
 from lfjax.provenance import git_commit, host_cpu
 from lfjax.run_files import (
@@ -44,12 +43,14 @@ from lfjax.run_files import (
     RUN_FILE,
     SNAPSHOT_DIR,
     Member,
+    config_record,
     export,
     members,
     params_hash,
     snapshot,
     truncate_logs,
     write_logs,
+    write_record,
 )
 from lfjax.seeds import parse_seeds
 
@@ -110,7 +111,7 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
             raise ValueError(f"--resume: {str(out_dir)!r} holds no run (no {RUN_FILE})")
         stored = json.loads(run_file.read_text())
         # Parsed first, so a field added to the config since the run started compares at its default.
-        diff = _training_diff(config_record(from_dict(stored["config"])), config_record(config))
+        diff = _training_diff(config_record(from_record(stored["config"])), config_record(config))
         if diff:
             raise ValueError("--resume: the config differs from the checkpoint's in: " + "; ".join(diff))
         if stored["seeds"] != seeds:
@@ -124,7 +125,7 @@ def prepare_out_dir(out_dir: Path, config: TrainConfig, seeds: list[int], resume
     if run_file.exists():
         stored = json.loads(run_file.read_text())
         same = stored.get("seeds") == seeds and not _training_diff(
-            config_record(from_dict(stored.get("config", {}))), config_record(config))
+            config_record(from_record(stored.get("config", {}))), config_record(config))
         what = "this run (use --resume to continue it)" if same else "a different run"
         raise ValueError(f"--out {str(out_dir)!r} already holds {what}")
     if out_dir.exists() and any(out_dir.iterdir()):
@@ -269,12 +270,7 @@ def _start(out_dir: Path, config: TrainConfig, rows: list[Member], learner: Lear
         if not distributed.is_primary():
             return carry, vstate, chunk
         seeds = sorted({m.seed for m in rows}, key=[m.seed for m in rows].index)
-        meta = {"config": config_record(config), "seeds": seeds, **({"sweep": sweep} if sweep else {}),
-                "git_commit": git_commit(), "command": command,
-                "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "cpu": host_cpu(),
-                "started": time.ctime()} | ({"processes": jax.process_count()} if distributed.several() else {})
-        (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(config_record(config), sort_keys=False))
-        (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
+        write_record(out_dir, config, seeds, sweep, command)
     for m in rows:
         (out_dir / m.folder).mkdir(parents=True, exist_ok=True)
     return carry, vstate, chunk
@@ -297,8 +293,6 @@ def _check_sweep(config: TrainConfig, sweep: dict | None) -> dict | None:
     """The sweep as {field: [float]}, each field one the learner traces (`sweepable`), each value valid."""
     if not sweep:
         return None
-    from lfjax.learners import REGISTRY
-
     allowed = getattr(REGISTRY[config.algorithm], "sweepable", ())
     for field, values in sweep.items():
         if field not in allowed:

@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 
 from lfjax.config import RUN_FIELDS, TrainConfig, _float_text, _yaml_problem
+from lfjax.learners import REGISTRY
 
 
 def _field_type(names: list[str]) -> Any:
@@ -68,8 +69,6 @@ def _leaves(d: dict, prefix: str = "") -> list[str]:
 def check_overrides_used(config: TrainConfig, overrides: dict, flags: dict[str, str] | None = None) -> None:
     """Refuse an override of a field the config's learner ignores, naming the field to set instead.
     `flags` maps a dotted field to the command-line flag that set it (for the message)."""
-    from lfjax.learners import REGISTRY  # here: the learners import the config
-
     ignored = getattr(REGISTRY[config.algorithm], "ignored", {})
     for leaf in _leaves(overrides):
         hit = next((k for k in ignored if leaf == k or leaf.startswith(k + ".")), None)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lfjax.config import TrainConfig, from_dict
+from lfjax.config import TrainConfig, from_record
 
 
 def candidate_row(run_dir: Path) -> dict:
@@ -77,7 +77,7 @@ def recipe_key(row: dict) -> str:
 
 def config_of(row: dict) -> TrainConfig:
     """The candidate's training config, as its run recorded it."""
-    return from_dict(row["config"])
+    return from_record(row["config"])
 
 
 def solve_row(path: Path) -> dict:

@@ -10,17 +10,20 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import jax
 import numpy as np
+import yaml
 
 from lfjax import distributed
-from lfjax.config import TrainConfig
+from lfjax.config import TrainConfig, to_dict
+from lfjax.learners import REGISTRY
 from lfjax.monitor import LOG_FILE, pack_log, read_log, unpack_log
 from lfjax.policy import POLICY_FILE, save_policy
-from lfjax.provenance import stamp
+from lfjax.provenance import git_commit, host_cpu, stamp
 from lfjax.validator import summary as validation_summary
 
 RUN_FILE = "run.json"
@@ -35,6 +38,34 @@ class Member(NamedTuple):
     folder: str
     seed: int
     hparams: dict[str, float] | None = None
+
+
+def config_record(config: TrainConfig) -> dict:
+    """The config as its learner reads it: `to_dict` less the fields the learner `ignored` (a PQN config holds
+    no replay section). What a run writes to `config.yaml` and `run.json` and `--print-config` shows;
+    `lfjax.config.from_record` reads it back (an absent field takes its default, which the learner does not read)."""
+    return _without(to_dict(config), getattr(REGISTRY[config.algorithm], "ignored", {}))
+
+
+def _without(d: dict, dotted: Any, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        name = prefix + k
+        if name in dotted:
+            continue
+        out[k] = _without(v, dotted, name + ".") if isinstance(v, dict) else v
+    return out
+
+
+def write_record(out_dir: Path, config: TrainConfig, seeds: list[int], sweep: dict | None, command: str) -> None:
+    """A new run's record: `config.yaml` (its `config_record`) and `run.json` (the record, the seeds, the sweep
+    and where it ran: commit, command, JAX, devices, CPU)."""
+    meta = {"config": config_record(config), "seeds": seeds, **({"sweep": sweep} if sweep else {}),
+            "git_commit": git_commit(), "command": command,
+            "jax": jax.__version__, "devices": [str(d) for d in jax.devices()], "cpu": host_cpu(),
+            "started": time.ctime()} | ({"processes": jax.process_count()} if distributed.several() else {})
+    (out_dir / CONFIG_FILE).write_text(yaml.safe_dump(config_record(config), sort_keys=False))
+    (out_dir / RUN_FILE).write_text(json.dumps(meta, indent=1))
 
 
 def members(seeds: list[int], sweep: dict[str, list[float]] | None = None) -> list[Member]:

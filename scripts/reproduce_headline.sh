@@ -27,7 +27,7 @@ for step in "${steps[@]}"; do
     5) rm -rf results/eval_cache
        python scripts/make_figures.py --episodes 500 > /dev/null ;;
     6) python scripts/export_policy.py --headline ;;
-    7) python scripts/headline.py --write ;;
+    7) python scripts/render_blocks.py --write ;;
     8) for v in pqn robust_lr_val; do
          python scripts/evaluate.py --policy "results/runs/$v" --geometry hard --episodes 500 --key $CLEAN_KEY --out "results/clean_test/${v}_hard.json"
          python scripts/evaluate.py --policy "results/runs/$v" --geometry generalization --episodes 1000 --key $CLEAN_KEY --out "results/clean_test/${v}_generalization_1000.json"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Train one config for one or more seeds (all seeds vmapped in one compiled program): `lfjax train`.
 
-    python scripts/run.py                                   # the default: PQN solves the task (about 2 min on 2 cores)
+    python scripts/run.py                                   # the default: PQN until solved (results/pqn_solve.json)
     python scripts/run.py --seed 0..4                       # five seeds in one vmapped program
     python scripts/run.py --config pqn --set pqn.total_env_steps=200000 --print-config
     python scripts/run.py --config quick                    # the DQN's small run

@@ -95,7 +95,7 @@ def test_round_trip():
 )
 def test_bad_values_name_the_field(data, field):
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
-        from_dict(data)
+        from_dict({"algorithm": "dqn", "num_envs": 12, **data})  # the paper's DQN reads every section named here
 
 
 def test_unknown_variant_file_is_a_clear_error():
@@ -114,11 +114,46 @@ def test_malformed_seed_ranges(text):
         parse_seeds(text)
 
 
-def test_defaults_are_the_paper_numbers():
+def test_the_dqn_sections_default_to_the_paper_numbers():
     c = TrainConfig()
     assert (c.agent.lr, c.agent.tau, c.agent.gamma, c.replay.capacity, c.replay.batch_size) == (5e-4, 0.005, 0.99, 100_000, 128)
     assert (c.replay.alpha, c.replay.beta_start, c.replay.beta_end) == (0.6, 0.4, 1.0)
-    assert (c.num_envs, c.frame_stack, c.episodes) == (12, 3, 40_000)
+    assert (c.frame_stack, c.episodes) == (3, 40_000)
+    paper = load_config("paper")
+    assert (paper.algorithm, paper.num_envs, paper.curriculum.enabled, paper.run.validate_every) == ("dqn", 12, True, 0)
+
+
+def test_the_default_is_said_once():
+    """TrainConfig's defaults, configs/pqn.yaml and the CLI's default config are one run, and pqn.yaml stands on
+    its own: no `inherit:`, no field its learner does not read."""
+    import yaml
+
+    from lfjax.cli import DEFAULT_CONFIG
+    from lfjax.config import resolve_config
+    from lfjax.learners import REGISTRY
+    from lfjax.run_files import config_record
+
+    default, shipped = TrainConfig(), load_config(DEFAULT_CONFIG)
+    assert default.algorithm == shipped.algorithm == "pqn"
+    reported = ("name", "label", "group")
+    strip = lambda c: {**config_record(c), "run": {k: v for k, v in config_record(c)["run"].items() if k not in reported}}
+    assert strip(default) == strip(shipped)
+    raw = yaml.safe_load(resolve_config(DEFAULT_CONFIG).read_text())
+    assert "inherit" not in raw
+    ignored = REGISTRY["pqn"].ignored
+    written = {f"{k}.{j}" for k, v in raw.items() if isinstance(v, dict) for j in v} | set(raw)
+    assert not [w for w in written if any(w == i or w.startswith(i + ".") for i in ignored)]
+
+
+def test_a_record_from_before_the_algorithm_field_is_the_dqn():
+    import json
+    from pathlib import Path
+
+    from lfjax.config import from_record
+
+    stored = json.loads(Path("results/runs/full/run.json").read_text())["config"]
+    assert "algorithm" not in stored and from_record(stored).algorithm == "dqn"
+    assert from_record({**stored, "algorithm": "dqn"}) == from_record(stored)
 
 
 def test_paper_yaml_matches_world_md_field_by_field():

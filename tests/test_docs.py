@@ -16,7 +16,6 @@ SETUP_COMMANDS = (
     'python3 -m venv .venv && . .venv/bin/activate && pip install -c constraints.txt -e ".[dev]" && python scripts/run.py',
     "python -m pytest -q",
 )
-HEADLINE_MARKERS = ("<!-- headline:begin -->", "<!-- headline:end -->")
 # [text](target) and ![alt](target), with an optional "title"; reference-style definitions `[id]: target`.
 INLINE_LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 REFERENCE_LINK = re.compile(r"^\s{0,3}\[[^\]]+\]:\s*<?(\S+?)>?(?:\s+.*)?$", re.MULTILINE)
@@ -49,8 +48,9 @@ def test_readme_is_a_front_page():
     assert len(lines) <= MAX_README_LINES, f"README.md has {len(lines)} lines (at most {MAX_README_LINES})"
     for command in SETUP_COMMANDS:
         assert any(line.strip() == command for line in lines), f"README.md lacks the set-up command {command!r}"
-    begin, end = (text.find(m) for m in HEADLINE_MARKERS)
-    assert text.count(HEADLINE_MARKERS[0]) == 1 and text.count(HEADLINE_MARKERS[1]) == 1, "one headline block"
+    markers = ("<!-- rendered:headline from", "<!-- /rendered:headline -->")
+    begin, end = (text.find(m) for m in markers)
+    assert text.count(markers[0]) == 1 and text.count(markers[1]) == 1, "one headline block"
     assert 0 <= begin < end, "the headline markers are missing or out of order"
     assert "|" in text[begin:end], "the headline block holds no table"
 
@@ -81,27 +81,47 @@ def test_link_finder_sees_links():
     assert _links(sample) == ["docs/x.md", "docs/f.png", "https://e.org", "LICENSE"]
 
 
-def _headline_module():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("headline", ROOT / "scripts" / "headline.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_readme_headline_is_read_from_the_result_files(tmp_path):
-    """The README's headline block is exactly what scripts/headline.py renders from results/table2.json and
-    results/pqn_solve.json (rerun `python scripts/headline.py --write` after regenerating either)."""
-    headline = _headline_module()
-    assert headline.readme_block() == headline.render(), "README headline differs from the result files"
-    # and the check can fail: a changed number in a copy of the results is seen
+def test_every_rendered_number_is_what_its_file_says(tmp_path):
+    """Every block and value in the README and the docs equals what `lfjax.tools.readme_numbers` renders from its
+    result file (after regenerating one, run `python scripts/render_blocks.py --write`); and the check sees an
+    edited number, a changed result file and an unknown name."""
     import json
     import shutil
 
+    from lfjax.tools import blocks
+    from lfjax.tools.readme_numbers import BLOCKS, VALUES
+
+    assert blocks.stale(BLOCKS, VALUES) == []
+    assert blocks.count()["values"] >= 40 and blocks.count()["blocks"] >= 1
+    (tmp_path / "docs").mkdir()
+    readme = _readme().replace("<!--v:pqn_solve.solved-->18 of 20<!--/v-->", "<!--v:pqn_solve.solved-->19 of 20<!--/v-->", 1)
+    assert readme != _readme(), "the README no longer states the solved count"
+    (tmp_path / "README.md").write_text(readme)
+    assert [d.split(":")[1].strip() for d in blocks.stale(BLOCKS, VALUES, tmp_path)] == ["pqn_solve.solved"]
     for name in ("table2.json", "pqn_solve.json"):
         shutil.copy(ROOT / "results" / name, tmp_path / name)
     solve = json.loads((tmp_path / "pqn_solve.json").read_text())
     solve["summary"]["solved"] -= 1
     (tmp_path / "pqn_solve.json").write_text(json.dumps(solve))
-    assert headline.render(tmp_path) != headline.readme_block()
+    from lfjax.tools import headline
+
+    assert headline.render(tmp_path) != headline.render()
+    with pytest.raises(KeyError, match="no rendered value"):
+        blocks.render_text("<!--v:nowhere.nothing-->1<!--/v-->", BLOCKS, VALUES)
+
+
+def test_home_page_carries_the_readme_front():
+    """docs/index.md shows what the README's front shows: the set-up commands verbatim, each one line (the site wraps
+    the long one with CSS, so its copy button still gives a line that pastes into a shell), the headline block and
+    the headline figure lfjax.tools.headline draws; every stylesheet mkdocs.yml names exists."""
+    import yaml
+
+    home = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
+    for command in SETUP_COMMANDS:
+        assert command in (line.strip() for line in home.splitlines()), f"docs/index.md lacks {command!r}"
+    assert '--8<-- "README.md:headline"' in home, "the home page does not include the README's headline block"
+    figure = __import__('lfjax.tools.headline', fromlist=['FIGURE']).FIGURE.relative_to(ROOT / "docs").as_posix()
+    assert f"]({figure})" in home, f"the home page does not show {figure}"
+    config = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8"))
+    for css in config.get("extra_css", []):
+        assert (ROOT / "docs" / css).is_file(), f"mkdocs.yml names {css}, which docs/ lacks"

@@ -122,7 +122,7 @@ def test_a_learner_s_config_record_holds_only_what_it_reads(tmp_path):
 
     from lfjax.config import from_dict, to_dict
     from lfjax.experiment import RUN_FILE, prepare_out_dir
-    from lfjax.learners import config_record
+    from lfjax.run_files import config_record
 
     pqn = config_record(load_config("pqn"))
     assert "replay" not in pqn and "exploration" not in pqn and "episodes" not in pqn and "lr" not in pqn["agent"]

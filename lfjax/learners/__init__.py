@@ -22,14 +22,17 @@ and `chunk`'s metrics include `EPISODE_METRICS`, `live_steps`, `loss`, `q_abs_ma
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import jax
 
 from lfjax.agent.networks import QNetwork
-from lfjax.config import TrainConfig, to_dict
 from lfjax.learners.dqn import DQNLearner
 from lfjax.learners.pqn import PQNLearner
+from lfjax.validation import fail
+
+if TYPE_CHECKING:
+    from lfjax.config import TrainConfig
 
 
 class Learner(Protocol):
@@ -62,21 +65,12 @@ def make_learner(config: TrainConfig) -> Learner:
     return REGISTRY[config.algorithm](config)
 
 
-def config_record(config: TrainConfig) -> dict:
-    """The config as its learner reads it: `to_dict` less the fields the learner `ignored` (a PQN config holds
-    no replay section). What a run writes to `config.yaml` and `run.json` and `--print-config` shows;
-    `from_dict` reads it back (an absent field takes its default, which the learner does not read)."""
-    return _without(to_dict(config), getattr(REGISTRY[config.algorithm], "ignored", {}))
-
-
-def _without(d: dict, dotted: Any, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        name = prefix + k
-        if name in dotted:
-            continue
-        out[k] = _without(v, dotted, name + ".") if isinstance(v, dict) else v
-    return out
+def validate_learner(config: TrainConfig) -> None:
+    """`algorithm` names a registered learner, and that learner's own fields are valid (its `validate`).
+    `TrainConfig` calls this after `lfjax.validation.validate`, before anything is compiled or written."""
+    if config.algorithm not in REGISTRY:
+        fail("algorithm", f"one of {sorted(REGISTRY)}", config.algorithm)
+    getattr(REGISTRY[config.algorithm], "validate", lambda _: None)(config)
 
 
 def make_train(config: TrainConfig):
@@ -94,4 +88,5 @@ def make_train(config: TrainConfig):
     return train
 
 
-__all__ = ["REGISTRY", "DQNLearner", "Learner", "PQNLearner", "config_record", "make_learner", "make_train", "register"]
+__all__ = ["REGISTRY", "DQNLearner", "Learner", "PQNLearner", "make_learner", "make_train", "register",
+           "validate_learner"]

@@ -7,18 +7,20 @@ A learner subclasses `LearnerBase` and adds its own carry, its update and its `c
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import jax
 import jax.numpy as jnp
 from flax import struct
 
 from lfjax.agent.networks import QNetwork, network_from_config
-from lfjax.config import TrainConfig
 from lfjax.env import curriculum as cur
 from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
+
+if TYPE_CHECKING:
+    from lfjax.config import TrainConfig
 
 
 @struct.dataclass
@@ -63,6 +65,11 @@ class LearnerBase:
     # Config fields (dotted; a section covers its fields) this learner does not read, each with what to set
     # instead (None: it has no such knob): `--set` refuses them, a run's config record leaves them out.
     ignored: dict[str, str | None] = {}
+
+    @staticmethod
+    def validate(config: TrainConfig) -> None:
+        """Check this learner's own config fields (name each bad field and its range); the shared ones are
+        `lfjax.validation`'s. Raises ValueError."""
 
     def __init__(self, config: TrainConfig):
         self.config = config

@@ -15,7 +15,9 @@ soft (Polyak) or hard target updates; ε and β decay linearly over episodes.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
@@ -23,8 +25,11 @@ import optax
 from flax import struct
 
 from lfjax.agent.replay import Batch, NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
-from lfjax.config import TrainConfig
 from lfjax.learners.base import LearnerBase, LearnerCarry, epsilon_greedy, linear_schedule, reward_sums
+from lfjax.validation import check_int, check_real, fail
+
+if TYPE_CHECKING:
+    from lfjax.config import TrainConfig
 
 UPDATE_METRICS = ("loss", "q_mean", "q_abs_max", "td_abs", "grad_norm", "is_weight_min")
 
@@ -98,11 +103,46 @@ def make_replay(config: TrainConfig) -> UniformReplay | NStepReplay:
     return base if r.n_step == 1 else NStepReplay(base, r.n_step, config.num_envs, config.agent.gamma)
 
 
+def validate(cfg: TrainConfig) -> None:
+    """The DQN's own fields: `episodes`, `agent`'s learning fields, `replay` (it fits the envs) and `exploration`."""
+    a, r, e = cfg.agent, cfg.replay, cfg.exploration
+    check_int("episodes", cfg.episodes, 1)
+    check_int("agent.hard_update_every", a.hard_update_every, 1)
+    check_real("agent.lr", a.lr, 0, 1, True, False)
+    check_real("agent.max_grad_norm", a.max_grad_norm, 0, math.inf, True, True)
+    check_real("agent.huber_delta", a.huber_delta, 0, math.inf, True, True)
+    check_real("agent.tau", a.tau, 0, 1, True, False)
+    if a.target_update not in ("soft", "hard"):
+        fail("agent.target_update", "one of ['hard', 'soft']", a.target_update)
+    check_int("replay.capacity", r.capacity, 1)
+    check_int("replay.batch_size", r.batch_size, 1)
+    if r.batch_size > r.capacity:
+        fail("replay.batch_size", f"≤ replay.capacity = {r.capacity}", r.batch_size)
+    check_int("replay.warmup", r.warmup, 0)
+    if r.warmup > r.capacity:
+        fail("replay.warmup", f"≤ replay.capacity = {r.capacity}", r.warmup)
+    if cfg.num_envs > r.capacity:
+        fail("num_envs", f"≤ replay.capacity = {r.capacity}", cfg.num_envs)
+    check_int("replay.n_step", r.n_step, 1)
+    if r.n_step * cfg.num_envs > r.capacity:
+        fail("replay.n_step", f"≤ replay.capacity / num_envs = {r.capacity // cfg.num_envs}", r.n_step)
+    check_real("replay.alpha", r.alpha, 0, 1, False, False)
+    check_real("replay.beta_start", r.beta_start, 0, 1, False, False)
+    check_real("replay.beta_end", r.beta_end, 0, 1, False, False)
+    check_real("replay.priority_eps", r.priority_eps, 0, 1, True, False)
+    check_real("exploration.eps_start", e.eps_start, 0, 1, False, False)
+    check_real("exploration.eps_end", e.eps_end, 0, 1, False, False)
+    if e.eps_end > e.eps_start:
+        fail("exploration.eps_end", f"≤ exploration.eps_start = {e.eps_start} (the schedule decays)", e.eps_end)
+    check_int("exploration.eps_decay_episodes", e.eps_decay_episodes, 1)
+
+
 class DQNLearner(LearnerBase):
     """The pure pieces of DQN training for one config: `init(key)`, `step(carry)`, `chunk(carry)`."""
 
     budget_metric = "episodes"  # the chunk metric that counts progress towards `budget`
     ignored = {"pqn": None}
+    validate = staticmethod(validate)
 
     def __init__(self, config: TrainConfig):
         super().__init__(config)

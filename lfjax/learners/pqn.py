@@ -20,16 +20,20 @@ saved and evaluated exactly like a DQN policy.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
 import optax
 from flax import struct
 
-from lfjax.config import TrainConfig
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import EpisodeStatsState
 from lfjax.learners.base import LearnerBase, LearnerCarry, epsilon_greedy, linear_schedule, reward_sums
+from lfjax.validation import check_int, check_real, fail
+
+if TYPE_CHECKING:
+    from lfjax.config import TrainConfig
 
 MEAN_UPDATE_METRICS = ("loss", "q_mean", "td_abs", "grad_norm")  # an iteration's update metrics: means over steps
 UPDATE_METRICS = (*MEAN_UPDATE_METRICS, "q_abs_max", "grad_norm_max")  # and maxima
@@ -92,6 +96,33 @@ def pqn_loss(params: dict, apply_fn, obs: jax.Array, action: jax.Array, target: 
                                      "td_abs": jnp.mean(jnp.abs(td))}
 
 
+def validate(cfg: TrainConfig) -> None:
+    """PQN's own section: its ranges, minibatches that divide a rollout, a chunk of whole rollouts."""
+    p = cfg.pqn
+    check_int("pqn.rollout_steps", p.rollout_steps, 1)
+    check_int("pqn.epochs", p.epochs, 1)
+    check_int("pqn.minibatches", p.minibatches, 1)
+    rollout = cfg.num_envs * p.rollout_steps
+    if rollout % p.minibatches:
+        fail("pqn.minibatches", f"a divisor of num_envs · pqn.rollout_steps = {rollout}", p.minibatches)
+    check_int("pqn.total_env_steps", p.total_env_steps, 1)
+    if p.total_env_steps >= 2**31 - rollout:
+        fail("pqn.total_env_steps", f"< 2^31 − num_envs · pqn.rollout_steps = {2**31 - rollout} (int32 counters)",
+              p.total_env_steps)
+    check_real("pqn.lam", p.lam, 0, 1, False, False)
+    if p.optimizer not in ("adam", "radam"):
+        fail("pqn.optimizer", "one of ['adam', 'radam']", p.optimizer)
+    check_real("pqn.lr", p.lr, 0, 1, True, False)
+    check_real("pqn.lr_final", p.lr_final, 0, p.lr, False, False)
+    check_real("pqn.max_grad_norm", p.max_grad_norm, 0, math.inf, True, True)
+    check_real("pqn.eps_start", p.eps_start, 0, 1, False, False)
+    check_real("pqn.eps_end", p.eps_end, 0, p.eps_start, False, False)
+    check_real("pqn.eps_decay_fraction", p.eps_decay_fraction, 0, 1, True, False)
+    if cfg.run.chunk_steps % p.rollout_steps:
+        fail("run.chunk_steps", f"a multiple of pqn.rollout_steps = {p.rollout_steps} (a chunk is whole rollouts)",
+              cfg.run.chunk_steps)
+
+
 class PQNLearner(LearnerBase):
     """The pure pieces of PQN training for one config: `init(key)`, `iteration(carry)`, `chunk(carry)`."""
 
@@ -102,6 +133,7 @@ class PQNLearner(LearnerBase):
                "exploration": "pqn.eps_start / pqn.eps_end / pqn.eps_decay_fraction", "agent.lr": "pqn.lr",
                "agent.max_grad_norm": "pqn.max_grad_norm", "agent.double_q": None, "agent.huber_delta": None,
                "agent.target_update": None, "agent.tau": None, "agent.hard_update_every": None}
+    validate = staticmethod(validate)
 
     def __init__(self, config: TrainConfig):
         super().__init__(config)

@@ -1,22 +1,13 @@
-#!/usr/bin/env python
-"""The README's headline table, read from result files: `results/table2.json` (every committed policy
+"""The README's headline: its table and paragraph, read from `results/table2.json` (every committed policy
 re-evaluated by `scripts/make_figures.py`) and `results/pqn_solve.json` (the default trained from scratch,
-`scripts/bench_solve.py`). Prints the block; `--write` puts it between the README's headline markers and draws its figure
-(`docs/figures/headline.png`).
-
-    python scripts/headline.py            # print
-    python scripts/headline.py --write    # update README.md (tests/test_docs.py checks they agree)
-"""
+`scripts/bench_solve.py`), and its figure (`docs/figures/headline.png`). `scripts/render_blocks.py` writes both."""
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- headline:begin -->", "<!-- headline:end -->"
+ROOT = Path(__file__).resolve().parents[2]
 # (row label, variant in table2.json): the paper's Full, our best DQN variant, the default learner
 ROWS = (("Full: the paper's architecture and protocol", "full"),
         ("best DQN variant (`robust_lr_val`, ours)", "robust_lr_val"),
@@ -97,29 +88,3 @@ def figure(results: Path = ROOT / "results", path: Path = FIGURE) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
-
-
-def readme_block(readme: Path = ROOT / "README.md") -> str:
-    """What the README holds between the markers."""
-    text = readme.read_text()
-    return text[text.index(BEGIN) + len(BEGIN):text.index(END)].strip("\n")
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--write", action="store_true", help="replace the README's headline block")
-    args = ap.parse_args(argv)
-    block = render()
-    if args.write:
-        readme = ROOT / "README.md"
-        text = readme.read_text()
-        head, tail = text[:text.index(BEGIN) + len(BEGIN)], text[text.index(END):]
-        readme.write_text(f"{head}\n{block}\n{tail}")
-        print(f"wrote README.md and {figure().relative_to(ROOT)}")
-    else:
-        print(block)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,155 @@
+"""The numbers the README and the docs state, each read from its result file (`lfjax.tools.blocks` renders them).
+
+A value's name is `<file key>.<what>`, the key one of `FILES`; a value over two files (the 20 seeds of a solve
+benchmark that ran in two legs) is named by the first.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable
+
+from lfjax.tools import headline
+from lfjax.tools.blocks import Block, load
+
+FILES = {
+    "pqn_solve": "results/pqn_solve.json",
+    "pqn_solve_heldout": "results/pqn_solve_seeds100-107.json",
+    "pqn_budget_solve": "results/pqn_budget_solve.json",
+    "pqn_budget_solve_rest": "results/pqn_budget_solve_seeds8-19.json",
+    "command_times": "results/command_times.json",
+    "run_times": "results/run_times.json",
+    "table2": "results/table2.json",
+    "headline_seeds": "results/headline_seeds.json",
+    "platoon8_target": "results/platoon/platoon8_target.json",
+    "platoon8_blackout": "results/platoon/platoon8_blackout.json",
+}
+
+
+def f(key: str) -> dict:
+    return load(FILES[key])
+
+
+def pct(x: float) -> str:
+    """A rate as a percentage with one decimal; exactly 100% and 0% as `100` and `0`."""
+    return {1: "100", 0: "0"}.get(x, f"{100 * x:.1f}")
+
+
+def span(xs: list[float], unit: str = "%", fmt: Callable[[float], str] = pct) -> str:
+    """`lo–hi` of a list (one number when they agree), then the unit."""
+    lo, hi = fmt(min(xs)), fmt(max(xs))
+    return f"{lo}{unit}" if lo == hi else f"{lo}–{hi}{unit}"
+
+
+def seconds(x: float) -> str:
+    return f"{x:.0f} s"
+
+
+def cpu(key: str) -> str:
+    """A file's CPU, its model name only."""
+    return f(key)["cpu"].split(";")[0]
+
+
+# -- the default trained from scratch, seed by seed (scripts/bench_solve.py) ------------------------------------
+def _seeds(*keys: str) -> dict:
+    return {k: v for key in keys for k, v in f(key)["per_seed"].items()}
+
+
+def _solved(*keys: str) -> str:
+    rows = _seeds(*keys).values()
+    return f"{sum(r['solved'] for r in rows)} of {len(rows)}"
+
+
+def _median_s(*keys: str) -> str:
+    return seconds(statistics.median(r["time_to_solve_s"] for r in _seeds(*keys).values()))
+
+
+def _unsolved(key: str) -> list[str]:
+    return [k.removeprefix("seed") for k, r in _seeds(key).items() if not r["solved"]]
+
+
+def _both(key: str, seed: str) -> str:
+    r = _seeds(key)[seed]
+    return f"{pct(r['hard']['success_rate'])}% / {pct(r['generalization']['success_rate'])}%"
+
+
+def _and(xs: list[str]) -> str:
+    return xs[0] if len(xs) == 1 else ", ".join(xs[:-1]) + " and " + xs[-1]
+
+
+SOLVE = {
+    "pqn_solve.solved": lambda: _solved("pqn_solve"),
+    "pqn_solve.median_s": lambda: _median_s("pqn_solve"),
+    "pqn_solve.first_s": lambda: seconds(next(iter(_seeds("pqn_solve").values()))["time_to_solve_s"]),
+    "pqn_solve.range_s": lambda: span([r["time_to_solve_s"] for r in _seeds("pqn_solve").values()], " s", "{:.0f}".format),
+    "pqn_solve.eval_s": lambda: span([r["eval_s"] for r in _seeds("pqn_solve").values()], " s", "{:g}".format),
+    "pqn_solve.seeds": lambda: "{}..{}".format(*(k.removeprefix("seed") for k in list(_seeds("pqn_solve"))[::len(_seeds("pqn_solve")) - 1])),
+    "pqn_solve.unsolved": lambda: _and(_unsolved("pqn_solve")),
+    "pqn_solve.unsolved_fresh": lambda: ", ".join(f"{pct(_seeds('pqn_solve')['seed' + s]['generalization']['success_rate'])}%"
+                                                  for s in _unsolved("pqn_solve")),
+    "pqn_solve.seed15": lambda: _both("pqn_solve", "seed15"),
+    "pqn_solve.cpu": lambda: cpu("pqn_solve"),
+    "pqn_solve_heldout.solved": lambda: _solved("pqn_solve_heldout"),
+    "pqn_solve_heldout.median_s": lambda: _median_s("pqn_solve_heldout"),
+    "pqn_budget_solve.solved": lambda: _solved("pqn_budget_solve", "pqn_budget_solve_rest"),
+    "pqn_budget_solve.median_s": lambda: _median_s("pqn_budget_solve", "pqn_budget_solve_rest"),
+    "pqn_budget_solve.seed15": lambda: _both("pqn_budget_solve_rest", "seed15"),
+}
+
+# -- how long the README's commands take (scripts/time_commands.py, scripts/run_times.py) -------------------------
+def _timing(name: str) -> dict:
+    return f("command_times")["timings"][name]
+
+
+def _legs(run: str) -> list[dict]:
+    return f("run_times")["runs"][run]
+
+
+TIMES = {
+    "command_times.install_s": lambda: seconds(_timing("install")["wall_s"]),
+    "command_times.tests_min": lambda: f"{_timing('tests')['minutes']} min",
+    "command_times.evaluate_s": lambda: seconds(_timing("evaluate")["wall_s"]),
+    "command_times.print_config_s": lambda: f"{_timing('print-config')['wall_s']:.1f} s",
+    "run_times.pqn_snapshots_min": lambda: f"{_legs('runs/pqn_snapshots')[0]['minutes']} min",
+    "run_times.quick_min": lambda: f"{_legs('quick')[0]['minutes']} min",
+    "run_times.full_legs_min": lambda: span([leg["minutes_per_seed"] for leg in _legs("runs/full_snapshots")], " min",
+                                            "{:.0f}".format),
+    "run_times.full_h": lambda: f"{_legs('runs/full')[0]['minutes'] / 60:.0f} h",
+    "table2.wall_s": lambda: seconds(f("table2")["wall_s"]),
+    "table2.evaluated": lambda: str(f("table2")["evaluated_this_call"]),
+}
+
+# -- results -------------------------------------------------------------------------------------------------
+def _hard(variant: str) -> float:
+    return f("table2")["variants"][variant]["aggregate"]["hard"]["success_rate"]
+
+
+def _summary(g: str) -> dict:
+    return f("headline_seeds")["row"]["summary"][g]
+
+
+def _interval(lo_hi: list[float]) -> str:
+    return f"[{100 * lo_hi[0]:.1f}, {100 * lo_hi[1]:.1f}]"
+
+
+def _platoon(key: str, geometry: str) -> str:
+    return span([r["success_rate"] for r in f(key)["rows"] if r["geometry"] == geometry])
+
+
+RESULTS = {
+    "table2.dqn_fixes_hard": lambda: span([_hard(v) for v in ("no_per", "full_beta1", "full_lr_quarter")]),
+    "headline_seeds.hard_iqm": lambda: f"{pct(_summary('hard')['iqm'])}%",
+    "headline_seeds.fresh_iqm": lambda: f"{pct(_summary('generalization')['iqm'])}% {_interval(_summary('generalization')['iqm_ci95'])}",
+    "headline_seeds.solved": lambda: f"{f('headline_seeds')['row']['summary']['seeds_solving_both']} of "
+                                     f"{f('headline_seeds')['row']['summary']['seeds']}",
+    "headline_seeds.lowest": lambda: f"{pct(min(_summary(g)['min'] for g in ('hard', 'generalization')))}%",
+    "headline_seeds.improvement": lambda: f"{float(f('headline_seeds')['probability_of_improvement']):.2f} "
+                                          f"[{', '.join(f'{x:.2f}' for x in f('headline_seeds')['probability_of_improvement_ci95'])}]",
+    "platoon8_target.hard": lambda: _platoon("platoon8_target", "hard"),
+    "platoon8_target.fresh": lambda: _platoon("platoon8_target", "generalization"),
+    "platoon8_target.seeds": lambda: str(len({r["policy"] for r in f("platoon8_target")["rows"]})),
+    "platoon8_blackout.hard": lambda: _platoon("platoon8_blackout", "hard"),
+}
+
+VALUES: dict[str, Callable[[], str]] = {**SOLVE, **TIMES, **RESULTS}
+BLOCKS = {"headline": Block((FILES["table2"], FILES["pqn_solve"]), headline.render)}
