@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import runpy
 import sys
 import time
 from pathlib import Path
@@ -325,32 +324,6 @@ def evaluate(argv: list[str] | None = None, prog: str = "lfjax evaluate") -> int
     return 0
 
 
-# ----------------------------------------------------------------------------------------------------------
-# export and figures: the checkout's scripts (they build from runtime/ and results/, which a clone holds)
-
-
-def _checkout_script(name: str) -> Path:
-    script = Path(__file__).resolve().parents[1] / "scripts" / name
-    if not script.is_file():
-        raise ValueError(f"this subcommand runs scripts/{name} of a clone of the repository; none is here "
-                         "(clone it and `pip install -e .` from it)")
-    return script
-
-
-def _run_script(name: str, argv: list[str]) -> int:
-    try:
-        script = _checkout_script(name)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    sys.argv = [str(script), *argv]
-    try:
-        runpy.run_path(str(script), run_name="__main__")
-    except SystemExit as done:
-        return int(done.code or 0) if not isinstance(done.code, str) else 1
-    return 0
-
-
 def _module_main(module: str, argv: list[str]) -> int:
     import importlib
 
@@ -363,13 +336,13 @@ SUBCOMMANDS = {
     "rollout": ("one episode as a GIF and/or an MCAP ROS 2 bag (scripts/rollout.py)",
                 lambda a: _module_main("lfjax.rollout", a)),
     "export": ("export a policy for lfjax_runtime and ONNX (scripts/export_policy.py)",
-               lambda a: _run_script("export_policy.py", a)),
+               lambda a: _module_main("lfjax.tools.export_policy", a)),
     "launch": ("run `train` as P local processes joined by jax.distributed (lfjax.distributed)",
                lambda a: _module_main("lfjax.distributed", a)),
     "sweep": ("train configs × seed groups as tasks on Ray, resumable (lfjax.sweep)",
               lambda a: _module_main("lfjax.sweep", a)),
     "figures": ("regenerate Table 2 and the figures from committed policies (scripts/make_figures.py)",
-                lambda a: _run_script("make_figures.py", a)),
+                lambda a: _module_main("lfjax.tools.figures", a)),
 }
 
 

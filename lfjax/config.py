@@ -275,10 +275,21 @@ def from_dict(data: dict) -> TrainConfig:
     return _from_dict(TrainConfig, upgrade_layout(data), "")
 
 
+# What a record that lacks a field ran with: the field's default before it existed or before PQN became the
+# default. Records before `algorithm` are all the DQN's; before validation inside training, nothing validated.
+RECORD_BASE = {"algorithm": "dqn", "run": {"validate_every": 0, "validate_episodes": 256, "validate_min_success": 0.0,
+                                           "stop_when_solved": False, "stop_success": 0.99, "confirm_episodes": 0}}
+
+
 def from_record(data: dict) -> TrainConfig:
-    """The config a run recorded (`run.json`, `config.yaml`). A record written before `algorithm` existed is the
-    DQN's, the only learner then, though the default is now PQN."""
-    return from_dict({"algorithm": "dqn", **data})
+    """The config a run recorded (`run.json`'s `config`, `config.yaml`): a field it lacks takes `RECORD_BASE`'s
+    value, what it ran with, not today's default."""
+    return from_dict(_merge(RECORD_BASE, upgrade_layout(data)))
+
+
+def load_record(path: str | Path) -> TrainConfig:
+    """A run's recorded `config.yaml` (`from_record`)."""
+    return from_record(yaml.safe_load(Path(path).read_text()) or {})
 
 
 def load_config(path: str | Path, overrides: dict | None = None) -> TrainConfig:
@@ -334,4 +345,4 @@ def config_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
 
 __all__ = ["AgentConfig", "ChannelConfig", "CurriculumConfig", "EnvConfig", "ExplorationConfig", "PQNConfig", "ReplayConfig",
            "RewardConfig", "RunConfig", "TrainConfig", "available_configs", "config_diff", "from_dict", "from_record",
-           "load_config", "resolve_config", "to_dict", "upgrade_layout"]
+           "load_config", "load_record", "resolve_config", "to_dict", "upgrade_layout"]

@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from lfjax.tools import blocks, headline
-from lfjax.tools.readme_numbers import BLOCKS, VALUES
+from lfjax.tools.doc_numbers import BLOCKS, VALUES
 
 
 def main(argv: list[str] | None = None) -> int:

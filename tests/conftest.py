@@ -1,3 +1,4 @@
+import gc
 import os
 import subprocess
 import sys
@@ -19,6 +20,16 @@ settings.load_profile("lfjax")
 # Under xdist (pyproject's addopts) the longest files start first, so the two workers end together.
 HEAVY_FIRST = ("test_train.py", "test_scripts.py", "test_pqn.py", "test_evaluate.py", "test_faults.py",
                "test_platoon.py", "test_notebooks.py", "test_env.py")
+
+
+def pytest_sessionfinish(session):
+    """A worker's last full garbage collection runs here, while xdist's controller still waits for it, and what it
+    leaves is frozen, so pytest's own collection at unconfigure is quick. Otherwise, on a loaded machine, that
+    collection over a JAX-sized heap can outlast execnet's 5 s shutdown grace, and execnet then sends the worker a
+    SIGINT: a KeyboardInterrupt in whatever runs at that moment, often hypothesis's gc callback, printed as a
+    PytestUnraisableExceptionWarning after a green run."""
+    gc.collect()
+    gc.freeze()
 
 
 def pytest_collection_modifyitems(items):

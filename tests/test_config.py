@@ -149,11 +149,16 @@ def test_a_record_from_before_the_algorithm_field_is_the_dqn():
     import json
     from pathlib import Path
 
-    from lfjax.config import from_record
+    from lfjax.config import _merge, from_record
 
     stored = json.loads(Path("results/runs/full/run.json").read_text())["config"]
     assert "algorithm" not in stored and from_record(stored).algorithm == "dqn"
     assert from_record({**stored, "algorithm": "dqn"}) == from_record(stored)
+    reported = {"run": {"label": "", "group": ""}}  # how a run is reported, not what it trains
+    assert from_record(stored) == from_dict(_merge(to_dict(load_config("full")), reported))
+    # a PQN seed trained before validation inside training existed: no validation, whatever today's default
+    budget = json.loads(Path("results/runs/pqn_budget/seed0/run.json").read_text())["config"]
+    assert "validate_every" not in budget.get("run", {}) and from_record(budget).run.validate_every == 0
 
 
 def test_paper_yaml_matches_world_md_field_by_field():

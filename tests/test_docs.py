@@ -82,14 +82,14 @@ def test_link_finder_sees_links():
 
 
 def test_every_rendered_number_is_what_its_file_says(tmp_path):
-    """Every block and value in the README and the docs equals what `lfjax.tools.readme_numbers` renders from its
+    """Every block and value in the README and the docs equals what `lfjax.tools.doc_numbers` renders from its
     result file (after regenerating one, run `python scripts/render_blocks.py --write`); and the check sees an
     edited number, a changed result file and an unknown name."""
     import json
     import shutil
 
     from lfjax.tools import blocks
-    from lfjax.tools.readme_numbers import BLOCKS, VALUES
+    from lfjax.tools.doc_numbers import BLOCKS, VALUES
 
     assert blocks.stale(BLOCKS, VALUES) == []
     assert blocks.count()["values"] >= 40 and blocks.count()["blocks"] >= 1

@@ -7,9 +7,6 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "lfjax"
 SCRIPTS = PACKAGE.parent / "scripts"
 MAX_MODULE_LINES, MAX_FUNCTION_LINES, MAX_SCRIPT_LINES = 400, 60, 150
-# Scripts whose logic has not moved into the package yet, at most this long (they may shrink, not grow): their
-# functions are longer than the package allows (make_figures, bench_train) or they are test support (the fuzzers).
-NOT_YET_THIN = {"fuzz_nodes.py": 1153, "make_figures.py": 532, "fuzz_shield.py": 372, "bench_train.py": 322}
 
 
 def long_modules(root: Path = PACKAGE) -> list[str]:
@@ -45,7 +42,7 @@ def test_the_checks_see_a_long_module_and_a_long_function(tmp_path):
 
 def long_scripts(root: Path = SCRIPTS) -> list[str]:
     return [f"{p.name}: {n} lines" for p in sorted(root.glob("*.py"))
-            if (n := len(p.read_text().splitlines())) > NOT_YET_THIN.get(p.name, MAX_SCRIPT_LINES)]
+            if (n := len(p.read_text().splitlines())) > MAX_SCRIPT_LINES]
 
 
 def test_scripts_are_thin_doors():

@@ -1,8 +1,7 @@
 """Results are described by data: a reported variant's row label and group are keys of its YAML config
-(`run.label`, `run.group`), and scripts/make_figures.py reads them from there."""
+(`run.label`, `run.group`), and scripts/make_figures.py (`lfjax.tools.table_rows`) reads them from there."""
 
 import glob
-import importlib.util
 from pathlib import Path
 
 import yaml
@@ -14,11 +13,12 @@ RUNS = ROOT / "results" / "runs"
 
 
 def _make_figures():
-    """scripts/make_figures.py imported afresh (its label cache starts empty; the scripts are not a package)."""
-    spec = importlib.util.spec_from_file_location("make_figures", ROOT / "scripts" / "make_figures.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """Where scripts/make_figures.py finds its rows and their labels (`lfjax.tools.table_rows`), its label cache
+    emptied."""
+    from lfjax.tools import table_rows
+
+    table_rows.variant_meta.cache_clear()
+    return table_rows
 
 
 def _own_keys(path: Path) -> dict:
@@ -48,7 +48,7 @@ def test_every_reported_variant_sets_its_label_and_group():
 def test_a_row_without_a_config_is_the_program_its_variant_yaml_names():
     # a row trained with a flag (variant.yaml: a shipped config + --snapshot-every) must be that config's
     # program, or its snapshots score another learner: every recorded leg equals it but for the run's names
-    from lfjax.config import config_diff, to_dict
+    from lfjax.config import config_diff, load_record, to_dict
 
     described = sorted(RUNS.glob("*/variant.yaml"))
     assert len(described) >= 8
@@ -57,7 +57,7 @@ def test_a_row_without_a_config_is_the_program_its_variant_yaml_names():
         config = to_dict(load_config(meta["config"]))
         config["run"] |= {"name": path.parent.name, "snapshot_every": meta["snapshot_every"]}
         for record in sorted(path.parent.glob("config*.yaml")):
-            diff = config_diff(config, to_dict(load_config(str(record))))
+            diff = config_diff(config, to_dict(load_record(record)))
             assert {d.split(":")[0] for d in diff} <= {"run.label", "run.group"}, (record, diff)
         assert not (ROOT / "configs" / f"{path.parent.name}.yaml").is_file(), f"{path}: and a config of that name"
 

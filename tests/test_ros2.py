@@ -7,10 +7,10 @@ enabled, zero when disabled; the latched e-stop; `tick_on: scan`; the reset serv
 staleness from header stamps and the frame stack cleared after a pause; future stamps refused; scan frame_id
 checked; the pose from TF with the odom topic as the fallback; follower poses in other frames; the safety shield
 applied; the follower's PD law (a hand case, lfjax parity, a closed loop); the launch file declares both nodes;
-the package files; the stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults scripts/fuzz_nodes.py
-found (poses that are not finite or not unit quaternions, a scan that does not fit its header, non-finite
-commands or observations, NaN scan angles without the shield); the fuzz's checks as a hypothesis property, and
-its record.
+the package files; the stand-ins (`lfjax_ros2.standin`) install and uninstall; the faults the nodes' fuzz
+(tests/support/fuzz_nodes.py, run by scripts/fuzz_nodes.py) found (poses that are not finite or not unit
+quaternions, a scan that does not fit its header, non-finite commands or observations, NaN scan angles without
+the shield); the fuzz's checks as a hypothesis property, and its record.
 """
 
 from __future__ import annotations
@@ -749,7 +749,7 @@ def test_standin_install_puts_back_sys_modules():
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Faults scripts/fuzz_nodes.py found (each failed before its fix), and the fuzz itself
+# Faults the fuzz found (tests/support/fuzz_nodes.py; each failed before its fix), and the fuzz itself
 
 
 def _with_orientation(msg: Any, q: tuple) -> Any:
@@ -834,7 +834,7 @@ def _load_script(name: str) -> Any:
     return mod
 
 
-fuzz_nodes = _load_script("fuzz_nodes")
+from support import fuzz_nodes  # noqa: E402  (tests/support/: the fuzz scripts/fuzz_nodes.py runs)
 
 
 @pytest.fixture(scope="module")
@@ -844,7 +844,7 @@ def fuzz_policies(tmp_path_factory) -> dict:
 
 
 def test_nodes_keep_their_promises_under_fuzzing(fuzz_policies):
-    """scripts/fuzz_nodes.py's checks as a hypothesis property: a drawn node (leader or follower, drawn
+    """The fuzz's checks (scripts/fuzz_nodes.py) as a hypothesis property: a drawn node (leader or follower, drawn
     parameters) through up to 40 drawn generator steps (rounds of messages and a tick, single messages,
     ticks, enable, reset, TF changes, clock jumps; each with a drawn fault rate)."""
     from hypothesis import HealthCheck, given, settings
@@ -863,7 +863,7 @@ def test_nodes_keep_their_promises_under_fuzzing(fuzz_policies):
 def test_fuzz_script_writes_its_record(tmp_path, fuzz_policies):
     out = tmp_path / "fuzz_nodes.json"
     with np.errstate(all="ignore"):
-        assert fuzz_nodes.main(["--examples", "1500", "--seed", "3", "--out", str(out)]) == 0
+        assert _load_script("fuzz_nodes").main(["--examples", "1500", "--seed", "3", "--out", str(out)]) == 0
     rec = json.loads(out.read_text())
     assert rec["command"].startswith("python scripts/fuzz_nodes.py") and rec["git_commit"] and rec["cpu"]
     assert rec["inputs"] == 1500 and rec["ticks"] > 0 and all(rec[k] == 0 for k in fuzz_nodes.CHECKS)

@@ -93,9 +93,10 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
     table["variants"]["full"]["aggregate"] = aggregate(per_seed)
     table["variants"]["full"]["snapshots"] = snapshot_aggregate(
         {"seeds": {"seed1": seeds["seed1"]}, "last_episodes": 10, "episodes": 4}, per_seed)
-    seed1_final = _script("make_figures")._pct(per_seed["seed1"]["hard"]["success_rate"])
-    assert (f"| full | 1 of 2 | last 10 (1) | {seed1_final} [" in
-            _script("make_figures").render_markdown(table))
+    from lfjax.tools import table2
+
+    seed1_final = table2._pct(per_seed["seed1"]["hard"]["success_rate"])
+    assert f"| full | 1 of 2 | last 10 (1) | {seed1_final} [" in table2.render_markdown(table)
     assert (tiny_results / "figures" / "fig3_success.png").is_file()
     assert (tiny_results / "figures" / "learning_curves.png").is_file()
     assert (tiny_results / "figures" / "q_values.png").is_file()
@@ -106,7 +107,8 @@ def test_make_figures_regenerates_tables_and_figures(tiny_results):
 
 
 def test_phase_summary_reads_each_phase_of_a_log():
-    mf = _script("make_figures")
+    from lfjax.tools import figures as mf
+
     log = [{"phase": 1, "episodes": 100, "success_window": 0.1, "q_mean": 5.0, "updated": 0},  # warm-up: no Q
            {"phase": 1, "episodes": 200, "success_window": 0.3, "q_mean": 50.0, "updated": 10},
            {"phase": 1, "episodes": 300, "success_window": 0.2, "q_mean": 70.0, "updated": 10},

@@ -2,9 +2,10 @@
 
 Hand cases on synthetic scans (a 360°, 0.5° LiDAR at the robot's centre): clearance ahead, the slow ramp, the
 corridor's width, REP 117 readings, every "stop_invalid_scan" case, stale inputs, the rate limits and reset();
-then hypothesis properties over arbitrary input (the checks of scripts/fuzz_shield.py): never an exception,
-always a finite command within the limits, a stop whenever the scan is unusable or the input stale, v = 0 with
-a valid reading in the corridor within stop_distance, acceleration within the limits.
+then hypothesis properties over arbitrary input (the checks of tests/support/fuzz_shield.py, which
+scripts/fuzz_shield.py runs): never an exception, always a finite command within the limits, a stop whenever
+the scan is unusable or the input stale, v = 0 with a valid reading in the corridor within stop_distance,
+acceleration within the limits.
 """
 
 import array
@@ -39,7 +40,7 @@ def _module(path: Path, name: str):
     return mod
 
 
-fuzz = _module(ROOT / "scripts" / "fuzz_shield.py", "fuzz_shield")
+from support import fuzz_shield as fuzz  # noqa: E402  (tests/support/: the fuzz scripts/fuzz_shield.py runs)
 
 CFG = ShieldConfig()
 R, STOP, SLOW, HALF = CFG.body_radius, CFG.stop_distance, CFG.slow_distance, CFG.corridor_half_width
@@ -285,9 +286,10 @@ def test_property_any_input_gives_a_safe_command(seq, default_config):
 
 
 def test_fuzz_script_numpy_engine(tmp_path):
-    """The numpy generator of scripts/fuzz_shield.py for a few thousand inputs, and the record it writes."""
+    """The numpy generator of the fuzz for a few thousand inputs, and the record scripts/fuzz_shield.py writes."""
     out = tmp_path / "fuzz.json"
-    assert fuzz.main(["--examples", "3000", "--seed", "1", "--out", str(out)]) == 0
+    door = _module(ROOT / "scripts" / "fuzz_shield.py", "fuzz_shield_script")
+    assert door.main(["--examples", "3000", "--seed", "1", "--out", str(out)]) == 0
     rec = json.loads(out.read_text())
     assert list(rec)[:8] == ["command", "git_commit", "cpu", "inputs", "exceptions", "out_of_limit", "non_finite",
                              "unusable_scan_not_stopped"]

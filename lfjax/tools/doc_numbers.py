@@ -23,6 +23,8 @@ FILES = {
     "headline_seeds": "results/headline_seeds.json",
     "platoon8_target": "results/platoon/platoon8_target.json",
     "platoon8_blackout": "results/platoon/platoon8_blackout.json",
+    "bench_env": "results/bench_env.json",
+    "bench_train": "results/bench_train.json",
 }
 
 
@@ -83,7 +85,7 @@ SOLVE = {
     "pqn_solve.first_s": lambda: seconds(next(iter(_seeds("pqn_solve").values()))["time_to_solve_s"]),
     "pqn_solve.range_s": lambda: span([r["time_to_solve_s"] for r in _seeds("pqn_solve").values()], " s", "{:.0f}".format),
     "pqn_solve.eval_s": lambda: span([r["eval_s"] for r in _seeds("pqn_solve").values()], " s", "{:g}".format),
-    "pqn_solve.seeds": lambda: "{}..{}".format(*(k.removeprefix("seed") for k in list(_seeds("pqn_solve"))[::len(_seeds("pqn_solve")) - 1])),
+    "pqn_solve.seeds": lambda: "..".join(k.removeprefix("seed") for k in (list(_seeds("pqn_solve"))[i] for i in (0, -1))),
     "pqn_solve.unsolved": lambda: _and(_unsolved("pqn_solve")),
     "pqn_solve.unsolved_fresh": lambda: ", ".join(f"{pct(_seeds('pqn_solve')['seed' + s]['generalization']['success_rate'])}%"
                                                   for s in _unsolved("pqn_solve")),
@@ -132,6 +134,10 @@ def _interval(lo_hi: list[float]) -> str:
     return f"[{100 * lo_hi[0]:.1f}, {100 * lo_hi[1]:.1f}]"
 
 
+def _poi_ci() -> list[float]:
+    return f("headline_seeds")["probability_of_improvement_ci95"]
+
+
 def _platoon(key: str, geometry: str) -> str:
     return span([r["success_rate"] for r in f(key)["rows"] if r["geometry"] == geometry])
 
@@ -139,17 +145,90 @@ def _platoon(key: str, geometry: str) -> str:
 RESULTS = {
     "table2.dqn_fixes_hard": lambda: span([_hard(v) for v in ("no_per", "full_beta1", "full_lr_quarter")]),
     "headline_seeds.hard_iqm": lambda: f"{pct(_summary('hard')['iqm'])}%",
-    "headline_seeds.fresh_iqm": lambda: f"{pct(_summary('generalization')['iqm'])}% {_interval(_summary('generalization')['iqm_ci95'])}",
+    "headline_seeds.fresh_iqm": lambda: (f"{pct(_summary('generalization')['iqm'])}% "
+                                         f"{_interval(_summary('generalization')['iqm_ci95'])}"),
     "headline_seeds.solved": lambda: f"{f('headline_seeds')['row']['summary']['seeds_solving_both']} of "
                                      f"{f('headline_seeds')['row']['summary']['seeds']}",
     "headline_seeds.lowest": lambda: f"{pct(min(_summary(g)['min'] for g in ('hard', 'generalization')))}%",
     "headline_seeds.improvement": lambda: f"{float(f('headline_seeds')['probability_of_improvement']):.2f} "
-                                          f"[{', '.join(f'{x:.2f}' for x in f('headline_seeds')['probability_of_improvement_ci95'])}]",
+                                          f"[{', '.join(f'{x:.2f}' for x in _poi_ci())}]",
     "platoon8_target.hard": lambda: _platoon("platoon8_target", "hard"),
     "platoon8_target.fresh": lambda: _platoon("platoon8_target", "generalization"),
     "platoon8_target.seeds": lambda: str(len({r["policy"] for r in f("platoon8_target")["rows"]})),
     "platoon8_blackout.hard": lambda: _platoon("platoon8_blackout", "hard"),
 }
 
-VALUES: dict[str, Callable[[], str]] = {**SOLVE, **TIMES, **RESULTS}
-BLOCKS = {"headline": Block((FILES["table2"], FILES["pqn_solve"]), headline.render)}
+# -- docs/performance.md: the benchmarks (scripts/bench_env.py, scripts/bench_train.py) -----------------------------
+def _env(n: int) -> dict:
+    return next(r for r in f("bench_env")["env"] if r["num_envs"] == n)
+
+
+def _us(part: str) -> float:
+    return f("bench_env")["breakdown"]["us_per_batched_step"][part]
+
+
+def _bt(k: str) -> float:
+    return f("bench_train")[k]
+
+
+BENCH = {
+    "bench_env.steps_4096": lambda: f"{_env(4096)['steps_per_s'] / 1e6:.2f} M",
+    "bench_env.steps_12": lambda: f"{_env(12)['steps_per_s'] / 1e6:.2f} M",
+    "bench_env.us_12": lambda: f"{_env(12)['us_per_batched_step']:.1f} µs",
+    "bench_env.over_lidar": lambda: f"{f('bench_env')['env_step_over_lidar']:.1f}×",
+    "bench_env.bare_over_lidar": lambda: f"{_us('bare_env_step') / f('bench_env')['lidar']['us_per_batched_scan']:.1f}×",
+    "bench_env.us_full": lambda: f"{_us('full_stack'):,.0f}",
+    "bench_env.us_no_reset": lambda: f"{_us('without_autoreset_reset'):,.0f}",
+    "bench_env.us_no_stack": lambda: f"{_us('without_frame_stack'):,.0f}",
+    "bench_env.us_bare": lambda: f"{_us('bare_env_step'):,.0f}",
+    "bench_env.commit": lambda: f"`{f('bench_env')['git_commit'][:7]}`",
+    "bench_train.compile": lambda: (f"{_bt('compile_s'):.1f} s (5 seeds: {_bt('compile_s_5seeds'):.1f} s; "
+                                    f"PQN: {_bt('pqn_compile_s'):.1f} s)"),
+    "bench_train.fused": lambda: (f"{_bt('fused_over_bare'):.2f}× ({_bt('fused_step_ms'):.2f} vs {_bt('bare_update_ms'):.2f} ms; "
+                                  f"per round {span(list(_bt('fused_over_bare_per_round').values()), '', '{:.2f}'.format)})"),
+    "bench_train.minutes_l150": lambda: f"{_bt('minutes_per_seed_40k_episodes')['L150']} min",
+    "bench_train.pqn": lambda: (f"{_bt('pqn_env_steps_per_s_1seed') / 1e3:.1f}k (the DQN loop in the same run: "
+                                f"{_bt('env_steps_per_s_1seed') / 1e3:.1f}k); " + ", ".join(
+                                    f"{k} {100 * v:.0f}%" for k, v in _bt('pqn_split_fraction').items())),
+    "bench_train.commit": lambda: f"`{f('bench_train')['git_commit'][:7]}`",
+    "run_times.full_min_per_seed": lambda: f"{_legs('runs/full')[0]['minutes_per_seed']} min",
+    "run_times.full_min": lambda: f"{_legs('runs/full')[0]['minutes']} min",
+    "pqn_solve.median_max": lambda: (f"median {f('pqn_solve')['summary']['time_to_solve_s_median']:.1f} s, max "
+                                     f"{f('pqn_solve')['summary']['time_to_solve_s_max']:.1f} s"),
+    "pqn_budget_solve.median_max": lambda: (f"median {f('pqn_budget_solve')['summary']['time_to_solve_s_median']:.1f} s, max "
+                                            f"{f('pqn_budget_solve')['summary']['time_to_solve_s_max']:.1f} s"),
+}
+
+
+# -- docs/pqn.md: the paper's ablations under PQN, from Table 2's evaluation -------------------------------------
+PQN_ABLATIONS = (("pqn_budget", "– (the recipe the rows change: trained to its budget, the last step kept)"),
+                 ("pqn_no_stacking", "one frame instead of three (the paper's No Stacking)"),
+                 ("pqn_uniform_actions", "the uniform 5 × 8 table (No Golden Ratio)"),
+                 ("pqn_plain_head", "a plain Q head (No Dueling)"),
+                 ("pqn_no_layernorm", "no LayerNorm in the torso"),
+                 ("pqn_curriculum", "the paper's curriculum, boundaries at 3.5k / 10.5k episodes (25% / 75% of ≈ 14k)"))
+
+
+def _per_seed(variant: str, g: str) -> str:
+    """The mean in bold, then each seed's rate (five or fewer) or their range (more)."""
+    d = f("table2")["variants"][variant]
+    rates = [s[g]["success_rate"] for s in d["per_seed"].values()]
+    if min(rates) == 1:
+        return "**100%** on every seed"
+    each = " / ".join(pct(r) for r in rates) if len(rates) <= 5 else f"{span(rates, '')}, {len(rates)} seeds"
+    return f"**{pct(d['aggregate'][g]['success_rate'])}%** ({each})"
+
+
+def pqn_ablations() -> str:
+    """docs/pqn.md's table of the paper's ablations under PQN."""
+    rows = ["| row | change | Hard (per seed) | fresh geometries (per seed) | Easy / Medium |", "|---|---|---|---|---|"]
+    for v, change in PQN_ABLATIONS:
+        agg = f("table2")["variants"][v]["aggregate"]
+        rows.append(f"| `{v}` | {change} | {_per_seed(v, 'hard')} | {_per_seed(v, 'generalization')} | "
+                    f"{pct(agg['easy']['success_rate'])} / {pct(agg['medium']['success_rate'])}% |")
+    return "\n".join(rows)
+
+
+VALUES: dict[str, Callable[[], str]] = {**SOLVE, **TIMES, **RESULTS, **BENCH}
+BLOCKS = {"headline": Block((FILES["table2"], FILES["pqn_solve"]), headline.render),
+          "pqn_ablations": Block((FILES["table2"],), pqn_ablations)}
