@@ -1,7 +1,7 @@
 """lfjax: leader–follower narrow-passage navigation in JAX. The default learner is PQN, validated inside training
 (`configs/pqn.yaml`); the paper's Dueling DDQN + PER + frame stacking + curriculum is `configs/paper.yaml`."""
 
-from lfjax.evaluate import evaluate
+from lfjax.evaluation import evaluate
 from lfjax.policy import Policy, load_policy
 
 GYM_ENV_ID = "lfjax/LeaderFollower-v0"

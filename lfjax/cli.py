@@ -187,7 +187,7 @@ def report(out: Path, folders: list[str], episodes: int, progress: bool = True) 
         import jax
 
         import lfjax
-        from lfjax.evaluate import EVAL_KEY
+        from lfjax.evaluation.evaluator import EVAL_KEY
         from lfjax.provenance import stamp
 
         key = jax.random.PRNGKey(EVAL_KEY)
@@ -233,7 +233,7 @@ def evaluate_parser(prog: str = "lfjax evaluate") -> argparse.ArgumentParser:
     ap.add_argument("--seed", default=None, help="only these seeds of a run folder ('0..4', '0,2', '3')")
     ap.add_argument("--geometry", default="hard", help=f"{' | '.join(GEOMETRIES)} | all")
     ap.add_argument("--episodes", type=int, default=500)
-    ap.add_argument("--key", type=int, default=None, help="evaluation PRNG key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--key", type=int, default=None, help="evaluation PRNG key (default: lfjax.evaluation.EVAL_KEY)")
     ap.add_argument("--dynamics", default=None, help=f"robot dynamics for every robot: {' | '.join(DYNAMICS)} "
                                                      "(default: none, exact (v, ω); docs/world.md §18)")
     ap.add_argument("--out", default=None, help="JSON output (default: <run>/eval_<geometry>.json, or "
@@ -291,7 +291,7 @@ def evaluate(argv: list[str] | None = None, prog: str = "lfjax evaluate") -> int
     import jax
 
     import lfjax
-    from lfjax.evaluate import EVAL_KEY
+    from lfjax.evaluation.evaluator import EVAL_KEY
     from lfjax.provenance import command_line, stamp
 
     key_int = EVAL_KEY if args.key is None else args.key

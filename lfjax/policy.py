@@ -15,9 +15,9 @@ import jax
 import jax.numpy as jnp
 from flax import serialization
 
-from lfjax.agent.networks import QNetwork
 from lfjax.env.actions import action_table
 from lfjax.env.config import EnvConfig
+from lfjax.learners.networks import QNetwork
 
 POLICY_FILE = "policy.msgpack"
 FORMAT_VERSION = 1

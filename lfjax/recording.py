@@ -28,6 +28,7 @@ import numpy as np
 from lfjax.env import geometry as geo
 from lfjax.env.actions import action_table
 from lfjax.env.config import EnvConfig
+from lfjax.env.params import EnvParams
 from lfjax.resources import runtime_importable
 from lfjax.viz.trajectory import Trajectory
 
@@ -67,7 +68,7 @@ def body_twists(poses: np.ndarray, dt: float) -> np.ndarray:
     return np.concatenate([np.stack([v, omega / dt], -1), np.zeros((1, 2))])
 
 
-def markers(params: geo.EnvParams, goal_radius: float) -> dict[str, Any]:
+def markers(params: EnvParams, goal_radius: float) -> dict[str, Any]:
     """The walls and the goal as a visualization_msgs/MarkerArray."""
     segments = np.asarray(geo.wall_segments(params), np.float64).reshape(-1, 2, 2)
     goal = np.asarray(geo.goal_position(params), np.float64)
@@ -81,7 +82,7 @@ def markers(params: geo.EnvParams, goal_radius: float) -> dict[str, Any]:
     return {"markers": [walls, target]}
 
 
-def write_episode(traj: Trajectory, params: geo.EnvParams, config: EnvConfig, path: str | Path,
+def write_episode(traj: Trajectory, params: EnvParams, config: EnvConfig, path: str | Path,
                   provenance: dict[str, str] | None = None) -> dict[str, int]:
     """Write one episode as an MCAP ROS 2 bag (`provenance`, e.g. command, git commit, CPU, as its `lfjax`
     metadata record) → messages per topic."""

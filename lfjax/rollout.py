@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None, prog: str = "lfjax rollout") -> int:
     from lfjax.baselines.waypoint import WaypointController
     from lfjax.env.config import EnvConfig
     from lfjax.env.env import LeaderFollowerEnv
-    from lfjax.evaluate import episode_distribution
+    from lfjax.evaluation.evaluator import episode_distribution
     from lfjax.viz.trajectory import make_rollout
 
     t0 = time.perf_counter()

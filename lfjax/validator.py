@@ -11,7 +11,7 @@ its first pass; the others train on in the same program.
     vstate, stop = v.step((vstate, params, chunk, progress, member))   # validate, keep the best, stop if solved
 
 The validation episodes are the same at every validation (a fixed validation set: two validations of one
-member differ only by its parameters), drawn from `lfjax.evaluate.VALIDATION_KEY` (never the evaluation key
+member differ only by its parameters), drawn from `lfjax.evaluation.VALIDATION_KEY` (never the evaluation key
 or the clean key; `validation_keys`). "Best" is a pass before any validation that did not pass, then the
 highest lowest-geometry success on the first set, ties broken by the higher mean, then by the earlier
 validation. Every choice is made on device with `jnp.where`, so a kept
@@ -36,7 +36,7 @@ from lfjax.env.dynamics import DynamicsConfig
 from lfjax.env.faults import FaultConfig
 from lfjax.env.outcome import SUCCESS
 from lfjax.env.world import world_distribution
-from lfjax.evaluate import SOLVED_GEOMETRIES, SOLVED_SUCCESS, VALIDATION_KEY, _compiled_rollout, _Uncompared
+from lfjax.evaluation.evaluator import SOLVED_GEOMETRIES, SOLVED_SUCCESS, VALIDATION_KEY, _compiled_rollout, _Uncompared
 
 VALIDATION_FIELDS = tuple(f"val_{g}" for g in SOLVED_GEOMETRIES)  # the log's per-geometry validation success
 

@@ -59,7 +59,7 @@ from lfjax.env import CurriculumConfig, EnvConfig, LeaderFollowerEnv, curriculum
 from lfjax.env import geometry as geo
 from lfjax.env.actions import golden_ratio_actions
 from lfjax.env.lidar import beam_offsets, lidar_scan
-from lfjax.evaluate import episode_distribution, evaluate
+from lfjax.evaluation.evaluator import episode_distribution, evaluate
 
 N_EPISODES = int(os.environ.get("LFJAX_TOUR_EPISODES", "50"))  # episodes per geometry in the evaluation table
 SEED = 0
@@ -257,7 +257,7 @@ plt.show()
 # %% [markdown]
 # ### Scores on the named geometries
 #
-# `lfjax.evaluate.evaluate` runs `N_EPISODES` greedy episodes per geometry in one compiled, vmapped rollout
+# `lfjax.evaluation.evaluate` runs `N_EPISODES` greedy episodes per geometry in one compiled, vmapped rollout
 # (fixed evaluation key; the start jitter of world.md §12 on the fixed geometries, a fresh full-strength
 # randomised geometry per episode for *generalization*).
 

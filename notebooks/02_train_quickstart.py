@@ -91,7 +91,7 @@ fig.tight_layout()
 # "Solved" in this project: Hard ≥ 99% and fresh geometries ≥ 99%, 500 episodes each.
 
 # %%
-from lfjax.evaluate import EVAL_KEY
+from lfjax.evaluation.evaluator import EVAL_KEY
 
 policy = lfjax.load_policy(out / "seed0")
 key = jax.random.PRNGKey(EVAL_KEY)

@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="JSON output")
     args = ap.parse_args(argv)
 
-    from lfjax.evaluate import SOLVED_EPISODES, SOLVED_SUCCESS, is_solved
+    from lfjax.evaluation.evaluator import SOLVED_EPISODES, SOLVED_SUCCESS, is_solved
     from lfjax.experiment import parse_seeds
     from lfjax.monitor import read_log
     from lfjax.provenance import command_line, stamp
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         eval_s = time.perf_counter() - t
         last = read_log(out / f"seed{s}")[-1]
         hard, fresh = ev["hard"]["success_rate"], ev["generalization"]["success_rate"]
-        # the project's definition of solved (lfjax.evaluate.is_solved), at its episode count
+        # the project's definition of solved (lfjax.evaluation.is_solved), at its episode count
         solved = args.episodes >= SOLVED_EPISODES and is_solved({"hard": hard, "generalization": fresh})
         rows[f"seed{s}"] = {"time_to_solve_s": round(solve_s, 1), "wall_s": round(solve_s + eval_s, 1),
                             "eval_s": round(eval_s, 1), "training_loop_wall_s": last["wall_s"], "compile_cache": cache,

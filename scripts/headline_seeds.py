@@ -25,7 +25,7 @@ def score(run: Path, seeds: list[int] | None, episodes: int, key: int) -> dict[s
     import jax
 
     import lfjax
-    from lfjax.evaluate import evaluate_many
+    from lfjax.evaluation.evaluator import evaluate_many
 
     folders = sorted((p for p in run.glob("seed*") if (p / "policy.msgpack").is_file()), key=lambda p: int(p.name[4:]))
     if seeds is not None:
@@ -84,13 +84,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", default=None, help="the row's seeds ('0..19'; default: every seed folder)")
     ap.add_argument("--versus", required=True, help="the other row's run folder (every seed)")
     ap.add_argument("--episodes", type=int, default=500)
-    ap.add_argument("--key", default="clean", help="clean (lfjax.evaluate.CLEAN_TEST_KEY), eval (EVAL_KEY) or an int")
+    ap.add_argument("--key", default="clean", help="clean (lfjax.evaluation.CLEAN_TEST_KEY), eval (EVAL_KEY) or an int")
     ap.add_argument("--out", required=True, help="JSON output")
     ap.add_argument("--table", default=None, help="Markdown output")
     args = ap.parse_args(argv)
 
     from lfjax.analysis import probability_of_improvement
-    from lfjax.evaluate import CLEAN_TEST_KEY, EVAL_KEY
+    from lfjax.evaluation.evaluator import CLEAN_TEST_KEY, EVAL_KEY
     from lfjax.provenance import command_line, stamp
     from lfjax.seeds import parse_seeds
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python
 """When and where platoon robots touch: per leader folder and follower law, every robot–robot collision of N
-followers on a geometry under a channel, with its time and the pair of robots (`lfjax.platoon.robot_contacts`),
+followers on a geometry under a channel, with its time and the pair of robots (`lfjax.evaluation.platoon.robot_contacts`),
 and a count by second and by the pair's rear follower.
 
     python scripts/platoon_contacts.py --policy results/runs/platoon8_cacc_val/seed0:cacc \
@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     import jax
 
     from lfjax import load_policy
-    from lfjax.platoon import robot_contacts
+    from lfjax.evaluation.platoon import robot_contacts
     from lfjax.provenance import git_commit, host_cpu
 
     t0, rows = time.time(), []

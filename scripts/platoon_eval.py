@@ -58,13 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--success-mode", nargs="+", default=["leader", "platoon"])
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--key", "--seed", dest="seed", type=int, default=None,
-                    help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
+                    help="evaluation key (default: lfjax.evaluation.EVAL_KEY)")
     ap.add_argument("--out", required=True, help="the JSON to write")
     args = ap.parse_args(argv)
 
     import jax
 
-    from lfjax.platoon import platoon_grid
+    from lfjax.evaluation.platoon import platoon_grid
     from lfjax.provenance import git_commit, host_cpu
 
     try:

@@ -22,13 +22,14 @@ import numpy as np
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
+from lfjax.env.params import EnvParams
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STEPS = 300
 SEED = 18
 
 
-def episode_setups() -> list[tuple[str, geo.EnvParams]]:
+def episode_setups() -> list[tuple[str, EnvParams]]:
     """(name, concrete geometry) of every recorded episode."""
     keys = jax.random.split(jax.random.PRNGKey(SEED), 6)
     hard = geo.as_distribution("hard")
@@ -51,7 +52,7 @@ def leaf_name(path) -> str:
     return "/".join(str(getattr(p, "name", getattr(p, "key", p))) for p in path)
 
 
-def record(env: LeaderFollowerEnv, params: geo.EnvParams, actions: np.ndarray) -> dict[str, np.ndarray]:
+def record(env: LeaderFollowerEnv, params: EnvParams, actions: np.ndarray) -> dict[str, np.ndarray]:
     """Every state leaf over the episode → {leaf path: [STEPS + 1, ...]}."""
     reset, step = jax.jit(env.reset), jax.jit(env.step)
     key = jax.random.PRNGKey(0)

@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=("$@")
 [ ${#steps[@]} -gt 0 ] || steps=(1 2 3 4)
-CLEAN_KEY=313372026  # lfjax.evaluate.CLEAN_TEST_KEY
+CLEAN_KEY=313372026  # lfjax.evaluation.CLEAN_TEST_KEY
 SIM="python scripts/sim2sim.py --geometry generalization"
 for step in "${steps[@]}"; do
   echo "== step $step ($(date -u +%H:%M:%S))"

@@ -15,7 +15,7 @@ cd "$(dirname "$0")/.."
 RUNS="${LFJAX_RUNS:-runs}"
 steps=("$@")
 [ ${#steps[@]} -gt 0 ] || steps=(1 2 3 4 5 6 7 8)
-CLEAN_KEY=313372026  # lfjax.evaluate.CLEAN_TEST_KEY
+CLEAN_KEY=313372026  # lfjax.evaluation.CLEAN_TEST_KEY
 for step in "${steps[@]}"; do
   echo "== step $step ($(date -u +%H:%M:%S))"
   case "$step" in

@@ -8,7 +8,7 @@ of levels (world.md §16), on Hard and fresh geometries → JSON and a figure "s
     python scripts/robustness.py --merge a.json --merge b.json --out both.json --figure both.png
 
 Every point is `lfjax.evaluate(policy, geometry, episodes, key, faults={level: x})` for each seed (all seeds
-of a run in one vmapped program, `lfjax.evaluate.evaluate_many`), with the fixed evaluation key (the same
+of a run in one vmapped program, `lfjax.evaluation.evaluate_many`), with the fixed evaluation key (the same
 episodes and start poses for every level, policy and seed); the level-0 point
 is the nominal world. All levels of a policy architecture share one compiled rollout (the levels are traced).
 """
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--merge", action="append", default=[],
                     help="an earlier robustness JSON whose runs join this one's (repeatable; no new measurement)")
     ap.add_argument("--episodes", type=int, default=200)
-    ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluation.EVAL_KEY)")
     ap.add_argument("--quick", action="store_true", help="a two-point grid (tests)")
     ap.add_argument("--out", default="results/robustness/robustness.json")
     ap.add_argument("--figure", default=None)
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    from lfjax.evaluate import EVAL_KEY
+    from lfjax.evaluation.evaluator import EVAL_KEY
     from lfjax.provenance import git_commit, host_cpu
 
     key = EVAL_KEY if args.key is None else args.key

@@ -13,7 +13,7 @@ it as an MCAP ROS 2 bag (--mcap): `lfjax rollout`.
 A --policy's own env config is the base: --followers, --topology, --success-mode and --follower-law change it
 only when given (the waypoint controller's base is the default world).
 
-The geometry is drawn the way the evaluator draws it (`lfjax.evaluate.episode_distribution`): a named fixed
+The geometry is drawn the way the evaluator draws it (`lfjax.evaluation.episode_distribution`): a named fixed
 geometry with the world.md §12 start jitter (`GeometryDistribution(eval_params(name), 0.0).sample(key)`), or for
 `generalization` a full-strength randomised Hard geometry. The episode runs to success, collision or the
 time limit; every `--every`-th step becomes a frame (leader, follower, virtual target, LiDAR rays, trails).

@@ -77,7 +77,7 @@ def score_run(run: Path, snapshots: list[Path], last_episodes: int, episodes: in
     import jax
 
     import lfjax
-    from lfjax.evaluate import evaluate_many
+    from lfjax.evaluation.evaluator import evaluate_many
 
     out: dict = {}
     for seed_dir in seeds:
@@ -111,13 +111,13 @@ def main(argv: list[str] | None = None) -> int:
                     help="score only these seeds, e.g. 3..4 (default: every seed<k> of --run)")
     ap.add_argument("--last-episodes", type=int, default=5000)
     ap.add_argument("--episodes", type=int, default=200, help="episodes per geometry and snapshot")
-    ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--key", type=int, default=None, help="evaluation key (default: lfjax.evaluation.EVAL_KEY)")
     args = ap.parse_args(argv)
     run = Path(args.run)
     try:
         if args.episodes < 1 or args.last_episodes < 1:
             raise ValueError("--episodes and --last-episodes must be ints in [1, inf)")
-        from lfjax.evaluate import EVAL_KEY
+        from lfjax.evaluation.evaluator import EVAL_KEY
         from lfjax.provenance import git_commit, host_cpu
 
         key = EVAL_KEY if args.key is None else args.key

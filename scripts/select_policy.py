@@ -3,7 +3,7 @@
 
 A run trained with `run.snapshot_every > 0` keeps `seed<k>/snapshots/ep<E>.msgpack`. Every snapshot (and the final
 policy) is rolled out greedily on the validation settings, Hard and Generalization, with the validation key
-(`lfjax.evaluate.VALIDATION_KEY`, a different key from the test key, so the validation geometries and start
+(`lfjax.evaluation.VALIDATION_KEY`, a different key from the test key, so the validation geometries and start
 jitter are not the ones `scripts/evaluate.py` reports). Score = mean of the two validation success rates; a tie
 goes to the later snapshot. The chosen file is copied to `OUT/seed<k>/policy.msgpack` with
 `selection.json` (every snapshot's validation scores), so `scripts/evaluate.py --run OUT` and
@@ -25,7 +25,7 @@ import numpy as np
 
 from lfjax.env import geometry as geo
 from lfjax.env.outcome import SUCCESS
-from lfjax.evaluate import VALIDATION_KEY, episode_distribution, rollout_episodes
+from lfjax.evaluation.evaluator import VALIDATION_KEY, episode_distribution, rollout_episodes
 from lfjax.experiment import SNAPSHOT_DIR
 from lfjax.monitor import log_file
 from lfjax.policy import POLICY_FILE, Policy, load_policy

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""‖Γ(jω)‖∞ of each follower law (world.md §17, `lfjax.string_stability`): the leader drives straight on open
+"""‖Γ(jω)‖∞ of each follower law (world.md §17, `lfjax.evaluation.string_stability`): the leader drives straight on open
 ground at 0.25 + 0.1·sin(ω t) m/s for each ω, and each link's spacing-error amplitude is read at ω; writes one
 JSON row per law × topology × channel (with the command, commit and CPU) and a figure.
 
@@ -25,7 +25,7 @@ def rows(args) -> list[dict]:
 
     from lfjax.env import geometry as geo
     from lfjax.env.config import EnvConfig
-    from lfjax.string_stability import Excitation, link_gains, spacing_amplitudes, tail_ratio
+    from lfjax.evaluation.string_stability import Excitation, link_gains, spacing_amplitudes, tail_ratio
 
     freqs = np.geomspace(args.lowest, args.highest, args.frequencies)
     excitation = Excitation(warmup_s=args.warmup_s, periods=args.periods)
@@ -127,8 +127,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import dataclasses
 
+    from lfjax.evaluation.string_stability import Excitation
     from lfjax.provenance import stamp
-    from lfjax.string_stability import Excitation
 
     t0 = time.time()
     out = rows(args)

@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", action="append", required=True, help="a seed dir or policy file (repeatable)")
     ap.add_argument("--name", action="append", required=True, help="one name per --policy (figure file name)")
     ap.add_argument("--episodes", type=int, default=100, help="episodes per cell")
-    ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluation.EVAL_KEY)")
     ap.add_argument("--figures", default=str(ROOT / "results" / "figures"))
     ap.add_argument("--out", default=str(ROOT / "results" / "success_maps.json"))
     args = ap.parse_args(argv)
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     import jax
 
     import lfjax
-    from lfjax.evaluate import EVAL_KEY
+    from lfjax.evaluation.evaluator import EVAL_KEY
     from lfjax.provenance import git_commit, host_cpu
 
     key = jax.random.PRNGKey(EVAL_KEY if args.key is None else args.key)

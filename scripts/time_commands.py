@@ -6,8 +6,9 @@ the install into a fresh venv, the test suite, `--print-config`, one evaluation.
 
 `install` makes a new venv in a temporary folder and runs the README's install command there
 (`pip install -c constraints.txt -e ".[dev]"`, wheels from the machine's package index or cache);
-`tests` runs the README's test command (`python -m pytest -q`) in this checkout, from a cold JAX compile
-cache unless `--warm-cache`.
+`tests` runs the README's test command (`python -m pytest -q`, with `--durations=30` for the report of the
+slowest 30, which adds no work) in this checkout, from a cold JAX compile cache unless `--warm-cache`; the row it
+replaces is kept as `tests_before`.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -28,10 +30,13 @@ PRINT_CONFIG = "python scripts/run.py --config pqn --set pqn.total_env_steps=200
 EVALUATE = "python scripts/evaluate.py --policy results/runs/pqn/seed0 --geometry all --episodes 500 --out {out}"
 
 
-def _timed(cmd: str, env: dict | None = None) -> tuple[float, int, str]:
+def _timed(cmd: str, env: dict | None = None, keep: int = 4000) -> tuple[float, int, str]:
     t = time.perf_counter()
     res = subprocess.run(["bash", "-c", cmd], cwd=ROOT, env=env, capture_output=True, text=True)
-    return time.perf_counter() - t, res.returncode, (res.stdout + res.stderr)[-4000:]
+    return time.perf_counter() - t, res.returncode, (res.stdout + res.stderr)[-keep:]
+
+
+SLOWEST = re.compile(r"^([0-9.]+)s (setup|call|teardown)\s+(\S+)$", re.M)  # a line of pytest's --durations report
 
 
 def time_install() -> dict:
@@ -47,10 +52,11 @@ def time_tests(warm: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix="lfjax_jax_cache_") as d:
         if not warm:
             env["JAX_COMPILATION_CACHE_DIR"] = d  # a cold cache, as on a fresh clone
-        wall, rc, tail = _timed(TESTS, env)
+        wall, rc, out = _timed(TESTS + " --durations=30", env, keep=200_000)
     return {"command": TESTS, "wall_s": round(wall, 1), "minutes": round(wall / 60, 1), "returncode": rc,
-            "jax_cache": "warm" if warm else "cold", "summary": tail.strip().splitlines()[-1] if tail.strip() else "",
-            "failed": [ln for ln in tail.splitlines() if ln.startswith(("FAILED", "ERROR"))]}
+            "jax_cache": "warm" if warm else "cold", "summary": out.strip().splitlines()[-1] if out.strip() else "",
+            "failed": [ln for ln in out.splitlines() if ln.startswith(("FAILED", "ERROR"))],
+            "slowest": [{"s": float(t), "phase": ph, "test": name} for t, ph, name in SLOWEST.findall(out)]}
 
 
 def time_print_config() -> dict:
@@ -79,6 +85,8 @@ def main(argv: list[str] | None = None) -> int:
                "print-config": time_print_config, "evaluate": time_evaluate}[what]()
         row = {"timed_command": row.pop("command"), **row}
         row.update(stamp(command_line("python scripts/time_commands.py", argv)), date=time.strftime("%Y-%m-%d %H:%M"))
+        if what == "tests" and "tests" in data["timings"]:
+            data["timings"]["tests_before"] = data["timings"]["tests"]
         data["timings"][what] = row
         print(f"{what}: {row['wall_s']} s (rc {row['returncode']})")
     data.update(stamp(command_line("python scripts/time_commands.py", argv)))

@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="an earlier output JSON whose scored seeds are kept (repeatable; same episodes and key)")
     ap.add_argument("--episodes", type=int, default=None, help="per snapshot and geometry (default: solved's 500)")
     ap.add_argument("--target", type=float, default=None, help="success both must reach (default: solved's 0.99)")
-    ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluate.EVAL_KEY)")
+    ap.add_argument("--key", type=int, default=None, help="PRNG key (default: lfjax.evaluation.EVAL_KEY)")
     ap.add_argument("--out", default=str(ROOT / "results" / "time_to_solve.json"))
     ap.add_argument("--figure", default=str(ROOT / "results" / "figures" / "time_to_solve.png"))
     ap.add_argument("--replot", default=None, help="only redraw --figure from this output JSON")
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import jax
 
-    from lfjax.evaluate import EVAL_KEY, SOLVED_EPISODES, SOLVED_SUCCESS
+    from lfjax.evaluation.evaluator import EVAL_KEY, SOLVED_EPISODES, SOLVED_SUCCESS
     from lfjax.provenance import command_line, stamp
 
     args.episodes = SOLVED_EPISODES if args.episodes is None else args.episodes

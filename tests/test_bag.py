@@ -42,7 +42,7 @@ def recorded(tmp_path_factory):
     """`lfjax rollout --mcap` of PQN seed 0 on Hard, and the same episode's trajectory from the rollout itself."""
     from lfjax import load_policy
     from lfjax.env.env import LeaderFollowerEnv
-    from lfjax.evaluate import episode_distribution
+    from lfjax.evaluation.evaluator import episode_distribution
     from lfjax.rollout import main as rollout
     from lfjax.viz.trajectory import make_rollout
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lfjax.baselines import APFController, RandomPolicy, WaypointController
-from lfjax.evaluate import evaluate, wilson_interval
+from lfjax.evaluation.evaluator import evaluate, wilson_interval
 
 RATES = ("success_rate", "timeout_rate", "collision_leader_rate", "collision_follower_rate", "collision_robots_rate")
 

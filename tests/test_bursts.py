@@ -14,6 +14,7 @@ from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.follower import NEVER
+from lfjax.env.params import EnvParams, as_arrays
 
 
 def _chain(p: float, length: float, steps: int = 40_000, links: int = 64) -> np.ndarray:
@@ -52,7 +53,7 @@ def test_independent_losses_have_shorter_runs_than_bursts():
     assert abs(_run_lengths(iid).mean() - 1 / 0.7) < 0.05 and _run_lengths(lost).mean() > 4.5
 
 
-def _rollout(cfg: EnvConfig, params: geo.EnvParams, steps: int = 120):
+def _rollout(cfg: EnvConfig, params: EnvParams, steps: int = 120):
     env = LeaderFollowerEnv(cfg)
     actions = jnp.asarray(np.random.default_rng(0).integers(0, 40, steps), jnp.int32)
     key = jax.random.PRNGKey(9)
@@ -67,7 +68,7 @@ def _rollout(cfg: EnvConfig, params: geo.EnvParams, steps: int = 120):
 
         return jax.lax.scan(one, s0, (jnp.arange(steps), actions))[1]
 
-    return jax.jit(run)(geo.as_arrays(params))
+    return jax.jit(run)(as_arrays(params))
 
 
 def test_burst_length_zero_is_the_independent_channel_bit_for_bit():
@@ -109,7 +110,7 @@ def test_a_training_channel_with_bursts_needs_the_chain_compiled():
 
 def test_the_platoon_grid_has_a_burst_axis():
     from lfjax.baselines import WaypointController
-    from lfjax.platoon import platoon_grid
+    from lfjax.evaluation.platoon import platoon_grid
 
     rows = platoon_grid({"waypoint": WaypointController()}, geometries=("hard",), num_followers=(2,),
                         packet_losses=(0.0, 0.3), topologies=("leader",), success_modes=("platoon",),

@@ -5,10 +5,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lfjax.agent.networks import QNetwork
-from lfjax.agent.replay import Batch
 from lfjax.learners.base import epsilon_greedy, linear_schedule
 from lfjax.learners.dqn import TrainState, dqn_loss, td_targets, update_target
+from lfjax.learners.networks import QNetwork
+from lfjax.learners.replay import Batch
 
 
 def test_network_shapes_and_dueling_identity():

@@ -22,6 +22,7 @@ from lfjax.env import (
     eval_params,
     geometry,
 )
+from lfjax.env.params import as_arrays
 from lfjax.env.wrappers import AutoReset, VmapEnv
 
 KEY = jax.random.PRNGKey(0)
@@ -158,7 +159,7 @@ def test_step_bookkeeping():
 
 # ---------------------------------------------------------------- outcomes
 def _run(cfg, params, actions, with_reset=False):
-    s0, traj = _compiled_run(cfg)(geometry.as_arrays(params), jnp.asarray(actions, jnp.int32))
+    s0, traj = _compiled_run(cfg)(as_arrays(params), jnp.asarray(actions, jnp.int32))
     return (s0, traj) if with_reset else traj
 
 
@@ -241,7 +242,7 @@ def _random_rollout_fn(b, t):
 
     @jax.jit
     def run(key, gap, door, strength):
-        base = geometry.as_arrays(EnvParams(gap_width=gap, door_width=door))
+        base = as_arrays(EnvParams(gap_width=gap, door_width=door))
         dist = GeometryDistribution(base, strength)
         s0 = env.reset(key, dist)
 

@@ -5,9 +5,10 @@ import jax.numpy as jnp
 import numpy as np
 
 import lfjax
-from lfjax.agent.networks import QNetwork
 from lfjax.env.config import EnvConfig
-from lfjax.evaluate import _TRACES, _compiled_rollout, episode_distribution, rollout_episodes
+from lfjax.env.params import as_arrays
+from lfjax.evaluation.evaluator import _TRACES, _compiled_rollout, episode_distribution, rollout_episodes
+from lfjax.learners.networks import QNetwork
 from lfjax.policy import Policy
 
 
@@ -47,7 +48,7 @@ def test_cached_rollout_acts_with_the_given_parameters():
 
 def test_validation_key_is_not_the_evaluation_key():
     """Choosing among policies on the test set's key would make the reported test numbers selected ones."""
-    from lfjax.evaluate import CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY
+    from lfjax.evaluation.evaluator import CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY
 
     assert VALIDATION_KEY != EVAL_KEY
     assert len({CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY, 1}) == 4  # 1: the earlier second test draw
@@ -75,7 +76,7 @@ def test_evaluate_reports_formation_metrics():
 def test_formation_metrics_by_hand():
     import numpy as np
 
-    from lfjax.evaluate import formation_metrics
+    from lfjax.evaluation.evaluator import formation_metrics
 
     outcome = np.array([4, 1])  # a robot collision, a success
     steps = np.array([10, 30])
@@ -93,7 +94,7 @@ def test_formation_metrics_by_hand():
 def test_evaluate_many_equals_one_evaluation_per_policy():
     """Several seeds in one vmapped program give each seed's own `evaluate` result, with faults (the nominal
     program is checked the same way through scripts/score_snapshots.py in tests/test_scripts.py)."""
-    from lfjax.evaluate import evaluate_many
+    from lfjax.evaluation.evaluator import evaluate_many
 
     pols = [lfjax.load_policy(f"results/runs/pqn/seed{k}") for k in (0, 4)]
     pols.append(Policy(params=jax.tree_util.tree_map(lambda x: x * 0 + 0.01, pols[0].params), network=pols[0].network,
@@ -119,7 +120,7 @@ def test_record_episode_is_the_env_stepped_by_hand():
 
     from lfjax.env import geometry as geo
     from lfjax.env.env import LeaderFollowerEnv
-    from lfjax.evaluate import record_episode
+    from lfjax.evaluation.evaluator import record_episode
     from lfjax.viz import StepPolicy, action_sequence_policy
 
     seq = np.repeat(np.arange(0, 40, 7), 5).astype(np.int32)  # [30]
@@ -128,12 +129,12 @@ def test_record_episode_is_the_env_stepped_by_hand():
     env = LeaderFollowerEnv()
     key = jax.random.PRNGKey(0)
     geo_key, act_key = jax.random.split(key)
-    s = env.reset(jax.random.split(geo_key, 1)[0], geo.as_arrays(params))
+    s = env.reset(jax.random.split(geo_key, 1)[0], as_arrays(params))
     assert np.allclose(rec["states"].leader[0], s.leader)
     k = act_key
     for t in range(len(seq)):
         k, _ = jax.random.split(k)
-        s = env.step(jax.random.split(k, 1)[0], s, jnp.int32(seq[t]), geo.as_arrays(params))
+        s = env.step(jax.random.split(k, 1)[0], s, jnp.int32(seq[t]), as_arrays(params))
         # float32 noise apart (op by op here, compiled and vmapped there): the same states
         for got, want in ((rec["states"].leader[t + 1], s.leader), (rec["states"].follower[t + 1], s.follower),
                           (rec["states"].obs[t + 1], s.obs)):

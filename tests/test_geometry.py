@@ -20,13 +20,14 @@ from lfjax.env import (
     geometry,
     lidar,
 )
+from lfjax.env.params import as_arrays
 
 N = 64  # geometries per hypothesis example
 
 
 @jax.jit
 def sample_batch(key, gap_width, door_width, d_coll, strength):
-    base = geometry.as_arrays(EnvParams(gap_width=gap_width, door_width=door_width, d_coll=d_coll))
+    base = as_arrays(EnvParams(gap_width=gap_width, door_width=door_width, d_coll=d_coll))
     return jax.vmap(lambda k: geometry.sample_geometry(k, base, strength))(jax.random.split(key, N))
 
 

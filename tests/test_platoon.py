@@ -20,6 +20,7 @@ from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.observation import ObsLayout
 from lfjax.env.outcome import OUTCOMES
+from lfjax.env.params import EnvParams, as_arrays
 
 GOLDEN = pathlib.Path(__file__).parent / "data" / "golden_env_n1.npz"
 CODE = {name: i for i, name in enumerate(OUTCOMES)}
@@ -32,9 +33,9 @@ def _jitted(cfg: EnvConfig):
     return env, jax.jit(env.reset), jax.jit(env.step)
 
 
-def _golden_episode(data, e: int) -> tuple[geo.EnvParams, np.ndarray, dict[str, np.ndarray]]:
+def _golden_episode(data, e: int) -> tuple[EnvParams, np.ndarray, dict[str, np.ndarray]]:
     prefix = f"ep{e}/"
-    params = geo.EnvParams(**{k[len(prefix) + 7:]: data[k] for k in data if k.startswith(prefix + "params/")})
+    params = EnvParams(**{k[len(prefix) + 7:]: data[k] for k in data if k.startswith(prefix + "params/")})
     leaves = {k[len(prefix):]: data[k] for k in data if k.startswith(prefix) and "/params/" not in k
               and not k.endswith("/actions")}
     return params, data[prefix + "actions"], leaves
@@ -76,21 +77,21 @@ def test_config_rejects(kwargs, field):
 
 def test_params_reject_delays_beyond_the_buffer():
     with pytest.raises(ValueError, match="EnvParams.delay_max must be in"):
-        geo.validate_params(geo.EnvParams(delay_min=2, delay_max=5), tau_delay=4)
+        geo.validate_params(EnvParams(delay_min=2, delay_max=5), tau_delay=4)
     with pytest.raises(ValueError, match="EnvParams.delay_max must be in"):
-        geo.validate_params(geo.EnvParams(delay_min=3, delay_max=2))
+        geo.validate_params(EnvParams(delay_min=3, delay_max=2))
     with pytest.raises(ValueError, match="EnvParams.packet_loss must be in"):
-        geo.validate_params(geo.EnvParams(packet_loss=1.5))
-    geo.validate_params(geo.EnvParams(delay_min=0, delay_max=4, packet_loss=1.0))
+        geo.validate_params(EnvParams(packet_loss=1.5))
+    geo.validate_params(EnvParams(delay_min=0, delay_max=4, packet_loss=1.0))
 
 
 # ---------------------------------------------------------------- start poses
-def _drawable_geometries(key: jax.Array, count: int) -> geo.EnvParams:
+def _drawable_geometries(key: jax.Array, count: int) -> EnvParams:
     """Geometries the curriculum or the evaluation can draw: widths from phase 1 to Hard, strength 0..1."""
     k1, k2, k3 = jax.random.split(key, 3)
     lam = jax.random.uniform(k1, (count,))
     strength = jnp.where(jnp.arange(count) % 4 == 0, 1.0, jax.random.uniform(k2, (count,)))  # the edge often
-    draw = lambda k, lam, s: geo.sample_geometry(k, geo.EnvParams(gap_width=3.0 - lam, door_width=2.0 - lam), s)  # noqa: E731
+    draw = lambda k, lam, s: geo.sample_geometry(k, EnvParams(gap_width=3.0 - lam, door_width=2.0 - lam), s)  # noqa: E731
     return jax.vmap(draw)(jax.random.split(k3, count), lam, strength)
 
 
@@ -133,7 +134,7 @@ def test_start_chain_follower_1_is_straight_behind():
 
 
 # ---------------------------------------------------------------- the channel
-def _run(cfg: EnvConfig, params: geo.EnvParams, steps: int, seed: int = 0):
+def _run(cfg: EnvConfig, params: EnvParams, steps: int, seed: int = 0):
     """`steps` steps of random actions (episode ends ignored) → the stacked states [T, ...]."""
     env, reset, step = _jitted(cfg)
     acts = jax.random.randint(jax.random.PRNGKey(seed), (steps,), 0, 40)
@@ -149,13 +150,13 @@ def _run(cfg: EnvConfig, params: geo.EnvParams, steps: int, seed: int = 0):
 
         return s0, jax.lax.scan(body, s0, (jax.random.split(jax.random.PRNGKey(seed + 1), steps), acts))[1]
 
-    return run(geo.as_arrays(params))
+    return run(as_arrays(params))
 
 
 @pytest.mark.parametrize("topology", ["predecessor", "leader"])
 def test_total_packet_loss_freezes_every_target(topology):
     cfg = EnvConfig(num_followers=3, follower_topology=topology, follower_law="pd")  # the paper's law: blind
-    s0, (traj, targets) = _run(cfg, geo.EnvParams(delay_min=0, delay_max=4, packet_loss=1.0), 80)
+    s0, (traj, targets) = _run(cfg, EnvParams(delay_min=0, delay_max=4, packet_loss=1.0), 80)
     env = LeaderFollowerEnv(cfg)
     t0 = np.asarray(env.follower_targets(s0))
     assert np.abs(np.asarray(traj.leader)[-1, :2] - np.asarray(s0.leader)[:2]).max() > 0.1  # the leader moved
@@ -167,7 +168,7 @@ def test_total_packet_loss_freezes_every_target(topology):
 def test_jitter_keeps_the_message_age_within_the_delay_range(topology):
     d_min, d_max = 1, 4
     cfg = EnvConfig(num_followers=3, follower_topology=topology)
-    _, (traj, _) = _run(cfg, geo.EnvParams(delay_min=d_min, delay_max=d_max), 120)
+    _, (traj, _) = _run(cfg, EnvParams(delay_min=d_min, delay_max=d_max), 120)
     t = np.asarray(traj.step_count)[:, None]
     age = (t - np.asarray(traj.received_step))[d_max:]  # [T − d_max, N], once a message must have arrived
     assert age.min() >= d_min and age.max() <= d_max
@@ -176,13 +177,13 @@ def test_jitter_keeps_the_message_age_within_the_delay_range(topology):
 
 def test_a_lossy_channel_holds_the_last_message():
     cfg = EnvConfig(num_followers=2)
-    _, (traj, _) = _run(cfg, geo.EnvParams(delay_min=4, delay_max=4, packet_loss=0.5), 200)
+    _, (traj, _) = _run(cfg, EnvParams(delay_min=4, delay_max=4, packet_loss=0.5), 200)
     age = np.asarray(traj.step_count)[:, None] - np.asarray(traj.received_step)
     assert age[4:].min() >= 4 and age.max() > 4  # lost messages age the held one
 
 
 def test_channel_distribution_off_samples_exactly_the_geometry():
-    base = geo.as_arrays(geo.EnvParams(gap_width=2.5, door_width=1.5))
+    base = as_arrays(EnvParams(gap_width=2.5, door_width=1.5))
     keys = jax.random.split(KEY, 64)
     off = jax.vmap(geo.GeometryDistribution(base, 0.7).sample)(keys)
     plain = jax.vmap(geo.sample_geometry, in_axes=(0, None, None))(keys, base, 0.7)
@@ -233,7 +234,7 @@ def test_no_collision_names_no_follower():
 
 
 # ---------------------------------------------------------------- platoon success
-def _waypoint_episode(cfg: EnvConfig, params: geo.EnvParams):
+def _waypoint_episode(cfg: EnvConfig, params: EnvParams):
     from lfjax.baselines import WaypointController
     from lfjax.viz import make_rollout
 

@@ -12,14 +12,15 @@ from lfjax.config import load_config
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
+from lfjax.env.params import EnvParams, as_arrays
 
 
-def _rollout(cfg: EnvConfig, params: geo.EnvParams, steps: int = 200):
+def _rollout(cfg: EnvConfig, params: EnvParams, steps: int = 200):
     env = LeaderFollowerEnv(cfg)
     actions = jnp.asarray(np.random.default_rng(2).integers(0, 40, steps), jnp.int32)
     key = jax.random.PRNGKey(5)
     step = lambda s, a: (env.step(key, s, a, params),) * 2  # noqa: E731
-    return jax.jit(lambda p: jax.lax.scan(step, env.reset(key, p), actions)[1])(geo.as_arrays(params))
+    return jax.jit(lambda p: jax.lax.scan(step, env.reset(key, p), actions)[1])(as_arrays(params))
 
 
 @pytest.mark.parametrize("law, topology", [("pd", "predecessor"), ("cacc", "leader")])

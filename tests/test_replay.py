@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfjax.agent.replay import PrioritizedReplay, UniformReplay, next_obs_from
+from lfjax.learners.replay import PrioritizedReplay, UniformReplay, next_obs_from
 
 CAP, D, F = 64, 6, 2
 
@@ -139,7 +139,7 @@ def test_n_step_targets_match_walking_each_envs_episode(num_envs, n, seed, cap):
     """Against a reference that follows each env through time: returns cut at episode ends and at the newest
     data, bootstrap discount γ^(m−1)·d, next observation of the last transition used — also across the ring's
     wrap-around (capacities that are not a multiple of num_envs included)."""
-    from lfjax.agent.replay import NStepReplay
+    from lfjax.learners.replay import NStepReplay
 
     gamma = 0.9
     if n * num_envs > cap:
@@ -169,7 +169,7 @@ def test_n_step_targets_match_walking_each_envs_episode(num_envs, n, seed, cap):
 
 
 def test_one_step_replay_equals_the_base_batch():
-    from lfjax.agent.replay import NStepReplay
+    from lfjax.learners.replay import NStepReplay
 
     base = PrioritizedReplay(CAP, D, F)
     one = NStepReplay(base, 1, 4, 0.99)
@@ -187,9 +187,9 @@ def test_one_step_replay_equals_the_base_batch():
 def test_importance_weights_scale_each_samples_gradient():
     """dqn_loss: scaling one sample's weight by k scales its gradient contribution by k (and the weight picks
     which sample contributes)."""
-    from lfjax.agent.networks import QNetwork
-    from lfjax.agent.replay import Batch
     from lfjax.learners.dqn import dqn_loss
+    from lfjax.learners.networks import QNetwork
+    from lfjax.learners.replay import Batch
 
     net = QNetwork(num_actions=4, hidden=8, num_layers=1, head_hidden=8)
     k = jax.random.split(jax.random.PRNGKey(0), 4)

@@ -201,8 +201,8 @@ def test_velocity_policy_reads_the_odometry_twist(ros, tmp_path):
     import jax.numpy as jnp
     from lfjax_runtime.observation import HEAD_DIM
 
-    from lfjax.agent.networks import QNetwork
     from lfjax.env.config import EnvConfig
+    from lfjax.learners.networks import QNetwork
     from lfjax.policy import save_policy
 
     cfg = EnvConfig(velocity_obs=True)

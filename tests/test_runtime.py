@@ -22,7 +22,6 @@ import numpy as np
 import pytest
 
 import lfjax
-from lfjax.agent.networks import QNetwork
 from lfjax.env import dynamics
 from lfjax.env import geometry as geo
 from lfjax.env.actions import uniform_actions
@@ -30,8 +29,10 @@ from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.lidar import lidar_scan
 from lfjax.env.outcome import SUCCESS
+from lfjax.env.params import EnvParams
 from lfjax.env.wrappers import AutoReset, FrameStack
-from lfjax.evaluate import EVAL_KEY
+from lfjax.evaluation.evaluator import EVAL_KEY
+from lfjax.learners.networks import QNetwork
 from lfjax.policy import Policy, save_policy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -182,7 +183,7 @@ def _synthetic_scan(pose: np.ndarray, segments: np.ndarray) -> LaserScan:
 _scan_1081 = jax.jit(lambda p, h, s: lidar_scan(p, h, s, 1081, 1.5 * math.pi, 10.0))
 
 
-def _params_of(setting: str, key: jax.Array) -> geo.EnvParams:
+def _params_of(setting: str, key: jax.Array) -> EnvParams:
     return jax.tree_util.tree_map(float, geo.as_distribution(setting).sample(key))
 
 
@@ -193,7 +194,7 @@ def _programs(network: QNetwork, env_config: EnvConfig, frame_stack: int):
     return jax.jit(env.reset), jax.jit(env.step), jax.jit(network.apply)
 
 
-def _episode(policy: Policy, params: geo.EnvParams, runtime: LeaderPolicy | None) -> dict:
+def _episode(policy: Policy, params: EnvParams, runtime: LeaderPolicy | None) -> dict:
     """One episode on `params`, acting with lfjax's greedy policy (`runtime=None`) or with `runtime.act` on
     the simulator's poses, a synthetic LaserScan and the follower pose relative to the leader."""
     reset, step, q_fn = _programs(policy.network, policy.env_config, policy.frame_stack)

@@ -126,7 +126,7 @@ def test_snapshots_and_validation_selection(tiny_results, tmp_path):
     import numpy as np
 
     import lfjax
-    from lfjax.evaluate import VALIDATION_KEY
+    from lfjax.evaluation.evaluator import VALIDATION_KEY
 
     run, out = tmp_path / "run", tmp_path / "selected"
     shutil.copytree(tiny_results / "runs" / "full", run)  # the scripts below write into the run

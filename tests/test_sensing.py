@@ -18,7 +18,7 @@ from lfjax.env import degrade, sensing
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.faults import FaultParams
-from lfjax.evaluate import episode_distribution, record_episode
+from lfjax.evaluation.evaluator import episode_distribution, record_episode
 
 FOV, RANGE = 3 * math.pi / 2, 3.0
 

@@ -1,11 +1,11 @@
-"""String stability in the frequency domain (world.md §17, `lfjax.string_stability`)."""
+"""String stability in the frequency domain (world.md §17, `lfjax.evaluation.string_stability`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from lfjax.env.config import EnvConfig
-from lfjax.string_stability import FLOOR, Excitation, amplitudes, link_gains, spacing_amplitudes, tail_ratio
+from lfjax.evaluation.string_stability import FLOOR, Excitation, amplitudes, link_gains, spacing_amplitudes, tail_ratio
 
 SHORT = Excitation(warmup_s=30.0, periods=2)
 

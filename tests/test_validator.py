@@ -15,7 +15,7 @@ import lfjax
 from lfjax import experiment, validator
 from lfjax.config import load_config
 from lfjax.env import geometry as geo
-from lfjax.evaluate import CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY
+from lfjax.evaluation.evaluator import CLEAN_TEST_KEY, EVAL_KEY, VALIDATION_KEY
 from lfjax.monitor import read_log
 from lfjax.run_files import LAST_POLICY_FILE, SNAPSHOT_DIR
 

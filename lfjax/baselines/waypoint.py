@@ -12,9 +12,10 @@ from lfjax.env.actions import golden_ratio_actions
 from lfjax.env.env import EnvState
 from lfjax.env.kinematics import unicycle_step
 from lfjax.env.lidar import lidar_scan
+from lfjax.env.params import EnvParams
 
 
-def pursuit_point(pose: jax.Array, params: geo.EnvParams, gap_passed: jax.Array, door_passed: jax.Array,
+def pursuit_point(pose: jax.Array, params: EnvParams, gap_passed: jax.Array, door_passed: jax.Array,
                   lookahead: float = 0.6, door_lookahead: float = 0.5) -> jax.Array:
     """The point [2] on the gap → door → goal path that the leader should head for now."""
     x, y = pose[0], pose[1]
@@ -44,7 +45,7 @@ class WaypointController:
         self.dt = dt
         self.frame_stack = frame_stack
 
-    def _act_one(self, state: EnvState, params: geo.EnvParams) -> jax.Array:
+    def _act_one(self, state: EnvState, params: EnvParams) -> jax.Array:
         target = pursuit_point(state.leader, params, state.gap_passed, state.door_passed)
 
         def rollout(action: jax.Array) -> jax.Array:
@@ -68,6 +69,6 @@ class WaypointController:
         cost = cost + 10.0 * too_close
         return jnp.argmin(cost).astype(jnp.int32)
 
-    def act_with_state(self, obs: jax.Array, env_state: EnvState, params: geo.EnvParams, key: jax.Array) -> jax.Array:
+    def act_with_state(self, obs: jax.Array, env_state: EnvState, params: EnvParams, key: jax.Array) -> jax.Array:
         del obs, key
         return jax.vmap(self._act_one)(env_state, params)

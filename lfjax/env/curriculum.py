@@ -16,6 +16,7 @@ from flax import struct
 
 from lfjax.env import geometry as geo
 from lfjax.env.faults import FaultParams, ramp_levels
+from lfjax.env.params import EnvParams, as_arrays
 from lfjax.env.world import compose
 
 
@@ -89,12 +90,12 @@ def stage(cfg: CurriculumConfig, episode: jax.Array) -> CurriculumStage:
     )
 
 
-def stage_base(st: CurriculumStage) -> geo.EnvParams:
+def stage_base(st: CurriculumStage) -> EnvParams:
     """The un-randomised geometry of a stage (default positions, the stage's widths and d_coll)."""
-    return geo.as_arrays(geo.EnvParams(gap_width=st.gap_width, door_width=st.door_width, d_coll=st.d_coll))
+    return as_arrays(EnvParams(gap_width=st.gap_width, door_width=st.door_width, d_coll=st.d_coll))
 
 
-def sample_episode_params(key: jax.Array, st: CurriculumStage) -> geo.EnvParams:
+def sample_episode_params(key: jax.Array, st: CurriculumStage) -> EnvParams:
     """A geometry for one new episode under the stage: its widths, randomised at its strength."""
     return geo.sample_geometry(key, stage_base(st), st.strength)
 

@@ -38,6 +38,7 @@ from lfjax.env.kinematics import unicycle_step, wrap_angle
 from lfjax.env.lidar import clearance, lidar_scan
 from lfjax.env.observation import in_leader_frame, observe, ratio
 from lfjax.env.outcome import Ending, resolve
+from lfjax.env.params import EnvParams, as_arrays
 from lfjax.env.reductions import first_true, length, smallest
 from lfjax.env.reward import REWARD_TERMS, reward_terms, total_reward
 
@@ -138,7 +139,7 @@ class LeaderFollowerEnv:
     def num_actions(self) -> int:
         return self.actions.shape[0]
 
-    def default_params(self) -> geo.EnvParams:
+    def default_params(self) -> EnvParams:
         return geo.fixed_geometry()
 
     def _scan(self, pose: jax.Array, segments: jax.Array) -> jax.Array:
@@ -155,12 +156,12 @@ class LeaderFollowerEnv:
         return flt.corrupt_scan(key, self._scan(leader.at[2].add(f.scan_offset), segments), f, self.config.max_range)
 
     # -- reset --------------------------------------------------------------------------------------------
-    def reset(self, key: jax.Array, params: geo.EnvParams) -> EnvState:
+    def reset(self, key: jax.Array, params: EnvParams) -> EnvState:
         """Start an episode at the pose in `params` (the start jitter comes from the geometry sampler; the key
         only drives the fault model and the robot dynamics, when they are enabled)."""
         cfg = self.config
         n, m, length_ = cfg.num_followers, chain.num_links(cfg), cfg.tau_delay + 1
-        params = geo.as_arrays(params)
+        params = as_arrays(params)
         leader = jnp.stack([params.start_x, params.start_y, wrap_angle(params.start_theta)])
         present = chain.present(cfg, params.platoon_size)  # [N] bool, or None: every follower
         follower = chain.start_chain(cfg, leader, present)  # [N, 3]
@@ -222,12 +223,12 @@ class LeaderFollowerEnv:
         return faults, self._observed_scan(k_scan, leader, segments, faults)
 
     # -- step, in named stages ----------------------------------------------------------------------------
-    def step(self, key: jax.Array, state: EnvState, action: jax.Array, params: geo.EnvParams) -> EnvState:
+    def step(self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams) -> EnvState:
         """Advance one dt. `action` is an index into the action table (clipped into range). `key` draws the
         channel's delays and losses (in effect unused under the default fixed, lossless channel) and drives
         the fault model, when it is enabled."""
         cfg = self.config
-        params = geo.as_arrays(params)
+        params = as_arrays(params)
         cmd = self._leader_command(key, state, action)
         segments = geo.wall_segments(params)
         links = self._links(key, state, params, segments)
@@ -271,11 +272,11 @@ class LeaderFollowerEnv:
                     received_prev=links.prev, received_prev_step=links.prev_step, link_estimate=links.estimate,
                     sensing=links.sensing)
 
-    def drive(self, key: jax.Array, state: EnvState, v: jax.Array, omega: jax.Array, params: geo.EnvParams
+    def drive(self, key: jax.Array, state: EnvState, v: jax.Array, omega: jax.Array, params: EnvParams
               ) -> EnvState:
         """Move the platoon one dt with the leader's (v, ω) given directly and nothing else: no walls, sensing,
-        score or ending (open ground, for string-stability experiments: `lfjax.string_stability`)."""
-        params = geo.as_arrays(params)
+        score or ending (open ground, for string-stability experiments: `lfjax.evaluation.string_stability`)."""
+        params = as_arrays(params)
         cmd = Command(v, omega, v, omega, state.commands, state.drift, None)
         links = self._links(key, state, params, jnp.zeros((0, 4), jnp.float32))  # open ground: nothing occludes
         return state.replace(**self._moved(links, self._move(state, cmd, links)), step_count=state.step_count + 1)
@@ -297,7 +298,7 @@ class LeaderFollowerEnv:
         return Command(v, omega, v_exec, omega_exec, commands, flt.drift_step(k_drift, state.drift, state.faults),
                        k_scan)
 
-    def _links(self, key: jax.Array, state: EnvState, params: geo.EnvParams, segments: jax.Array) -> Links:
+    def _links(self, key: jax.Array, state: EnvState, params: EnvParams, segments: jax.Array) -> Links:
         """Every link sends its robot's pose of s_{t−1} through the channel; each follower's target comes from
         the newest message it has received (Convention 1: all robots move from s_{t−1}); under "dcacc" also
         from its own measurement of its predecessor past the walls `segments` [S, 4]."""

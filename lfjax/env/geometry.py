@@ -1,4 +1,5 @@
-"""The world's geometry: `EnvParams` (traced, per episode), wall segments, milestones, closed-form sampling.
+"""The world's geometry: wall segments, milestones, closed-form sampling of `EnvParams` (`lfjax.env.params`),
+their validation, the named evaluation geometries and the per-episode distributions.
 
 Everything the curriculum changes lives in `EnvParams`, a pytree, so it can differ per env inside a vmap
 and change inside a scan without recompiling. The box is fixed: 8×8 m, outer walls at x, y ∈ {0, 8}; an
@@ -14,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from lfjax.env.faults import FaultParams
+from lfjax.env.params import EnvParams, as_arrays
 
 WORLD_SIZE = 8.0  # m, the square workspace
 GOAL_OFFSET = 0.6  # m, the goal lies this far outside the door: (8.6, door_y)
@@ -29,36 +30,6 @@ DOOR_ABOVE_WALL = 1.0  # the door's lower edge stays this far above the inner wa
 DOOR_TOP_SPARE = 0.5  # and its upper edge this far below the top wall
 START_XY_JITTER = (0.10, 0.40)  # ± (a + b·s) m
 START_THETA_JITTER = (math.radians(5.0), math.radians(25.0))  # ± (a + b·s) rad
-
-
-@struct.dataclass
-class EnvParams:
-    """Per-episode geometry (all scalars, m / rad). Batched along a leading axis inside a vmap."""
-
-    wall_y: jax.Array | float = 4.0
-    gap_x: jax.Array | float = 4.0
-    gap_width: jax.Array | float = 2.0
-    door_y: jax.Array | float = 6.5
-    door_width: jax.Array | float = 1.0
-    d_coll: jax.Array | float = 0.5
-    start_x: jax.Array | float = 2.0
-    start_y: jax.Array | float = 1.7
-    start_theta: jax.Array | float = math.pi / 2
-    # The channel of every leader/predecessor → follower link (world.md §17): each message's delay in steps is
-    # uniform in [delay_min, delay_max] (int32, ≤ EnvConfig.tau_delay), each is lost with `packet_loss`.
-    delay_min: jax.Array | int = 4
-    delay_max: jax.Array | int = 4
-    packet_loss: jax.Array | float = 0.0
-    # With EnvConfig.bursts, losses come in runs (a Gilbert–Elliott chain per link, world.md §17) of this mean
-    # length in messages, at the same loss rate `packet_loss`; 0: every message is lost independently.
-    burst_length: jax.Array | float = 0.0
-    # With EnvConfig.variable_platoon, this episode's followers (int32, the first k of the N in the state; world.md
-    # §17); 0: all N.
-    platoon_size: jax.Array | int = 0
-    faults: FaultParams = struct.field(default_factory=FaultParams)  # sensor/actuation faults (world.md §16)
-
-
-INT_FIELDS = ("delay_min", "delay_max", "platoon_size")  # EnvParams leaves that stay int32 (everything else is float32)
 
 
 def _check(name: str, value: float, lo: float, hi: float, lo_open: bool = True, hi_open: bool = True) -> None:
@@ -140,13 +111,6 @@ def fixed_geometry(
         platoon_size=int(platoon_size),
     )
     return validate_params(params, tau_delay=max(4, int(delay_max)))
-
-
-def as_arrays(params: EnvParams) -> EnvParams:
-    """Every leaf as a float32 array, the channel delays as int32 (so Python-number and array params trace
-    to one program)."""
-    floats = jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float32), params)
-    return floats.replace(**{k: jnp.asarray(getattr(params, k), jnp.int32) for k in INT_FIELDS})
 
 
 def wall_segments(params: EnvParams) -> jax.Array:

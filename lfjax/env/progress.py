@@ -10,6 +10,7 @@ import jax.numpy as jnp
 
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
+from lfjax.env.params import EnvParams
 from lfjax.env.reductions import length
 
 
@@ -24,7 +25,7 @@ class Progress(NamedTuple):
 
 
 def target_and_dgeo(
-    cfg: EnvConfig, pos: jax.Array, params: geo.EnvParams, gap_passed: jax.Array, door_passed: jax.Array
+    cfg: EnvConfig, pos: jax.Array, params: EnvParams, gap_passed: jax.Array, door_passed: jax.Array
 ) -> tuple[jax.Array, jax.Array]:
     """Current target point [2] and d_geo [] (goal distance through the remaining milestones)."""
     gap, door, goal = geo.gap_centre(params), geo.door_centre(params), geo.goal_position(params)
@@ -39,7 +40,7 @@ def target_and_dgeo(
     return target, d_geo
 
 
-def advance(cfg: EnvConfig, params: geo.EnvParams, gap_passed: jax.Array, door_passed: jax.Array,
+def advance(cfg: EnvConfig, params: EnvParams, gap_passed: jax.Array, door_passed: jax.Array,
             leader: jax.Array, followers: jax.Array, present: jax.Array | None = None) -> Progress:
     """The milestones after a step to leader [3], followers [N, 3] (a milestone once passed stays passed);
     in platoon mode a follower not `present` [N] (a per-episode platoon size) need not get out."""

@@ -17,11 +17,12 @@ import jax
 
 from lfjax.env import geometry as geo
 from lfjax.env.faults import FaultParams, as_fault_params
+from lfjax.env.params import EnvParams, as_arrays
 
 CHANNEL_FIELDS = ("delay_min", "delay_max", "packet_loss", "burst_length")  # a fixed channel, as EnvParams holds it
 
 
-def compose(base: geo.EnvParams, strength: jax.Array | float, faults: FaultParams | None = None,
+def compose(base: EnvParams, strength: jax.Array | float, faults: FaultParams | None = None,
             channel: geo.ChannelDistribution | None = None) -> geo.GeometryDistribution:
     """`base` randomised at `strength`, every episode at the fault levels `faults` (None: the base's), and a
     fresh channel per episode from `channel` (None: the base's channel)."""
@@ -48,7 +49,7 @@ def world_distribution(geometry: geo.GeometrySpec, faults: FaultParams | Mapping
             raise ValueError(f"channel takes {list(CHANNEL_FIELDS)}, got {unknown}")
         base = dist.base.replace(**channel)
         geo.validate_params(jax.device_get(base), tau_delay=tau_delay)
-        dist = geo.GeometryDistribution(geo.as_arrays(base), dist.strength, dist.channel)
+        dist = geo.GeometryDistribution(as_arrays(base), dist.strength, dist.channel)
         channel = None
     fault_levels = None if faults is None else as_fault_params(faults)
     return compose(dist.base, dist.strength, fault_levels, channel if channel is not None else dist.channel)

@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import jax
 
-from lfjax.agent.networks import QNetwork
 from lfjax.learners.dqn import DQNLearner
+from lfjax.learners.networks import QNetwork
 from lfjax.learners.pqn import PQNLearner
 from lfjax.validation import fail
 

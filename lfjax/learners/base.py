@@ -13,11 +13,11 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from lfjax.agent.networks import QNetwork, network_from_config
 from lfjax.env import curriculum as cur
 from lfjax.env.geometry import GeometryDistribution
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import EPISODE_METRICS, EpisodeStatsState, formation_log, make_training_env
+from lfjax.learners.networks import QNetwork, network_from_config
 
 if TYPE_CHECKING:
     from lfjax.config import TrainConfig

@@ -24,8 +24,8 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
-from lfjax.agent.replay import Batch, NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
 from lfjax.learners.base import LearnerBase, LearnerCarry, epsilon_greedy, linear_schedule, reward_sums
+from lfjax.learners.replay import Batch, NStepReplay, PrioritizedReplay, ReplayState, UniformReplay
 from lfjax.validation import check_int, check_real, fail
 
 if TYPE_CHECKING:

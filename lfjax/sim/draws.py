@@ -11,12 +11,13 @@ import jax
 import numpy as np
 
 from lfjax.env import geometry as geo
+from lfjax.env.params import EnvParams
 
 SIM2SIM_KEY = 90_210
 GEOMETRIES = geo.SOLVED_GEOMETRIES  # the settings the proving ground draws
 
 
-def draw_geometries(name: str, num_episodes: int, seed: int = 0) -> list[geo.EnvParams]:
+def draw_geometries(name: str, num_episodes: int, seed: int = 0) -> list[EnvParams]:
     """`num_episodes` geometries of an evaluation setting (world.md §12): `hard` is the one fixed Hard
     geometry with the evaluator's start jitter (strength 0), `generalization` a fresh full-strength randomised
     geometry per episode (strength 1) → a list of unbatched `EnvParams` (float32 leaves)."""

@@ -32,6 +32,7 @@ from lfjax_runtime import (
 from lfjax_runtime.observation import clearance
 
 from lfjax.env import geometry as geo
+from lfjax.env.params import EnvParams
 from lfjax.sim import lidar
 from lfjax.sim.model import RobotClass
 from lfjax.sim.mujoco_world import SUBSTEPS, MujocoWorld
@@ -91,7 +92,7 @@ class EpisodeResult:
         return self.training_outcome == "success"
 
 
-def mission_of(params: geo.EnvParams) -> Mission:
+def mission_of(params: EnvParams) -> Mission:
     """The runtime's `Mission` of one geometry: gap, door (and the goal 0.6 m beyond it), their widths, walls."""
     f = lambda v: float(np.asarray(v))  # noqa: E731
     return Mission.from_centres(gap_centre=(f(params.gap_x), f(params.wall_y)), door_centre=(geo.WORLD_SIZE,
@@ -193,7 +194,7 @@ def robot_shield(robot: RobotClass) -> ShieldConfig:
     return ShieldConfig(accel_v=robot.accel, accel_omega=robot.alpha)
 
 
-def run_episode(policy: LeaderPolicy, params: geo.EnvParams, cfg: EpisodeConfig = EpisodeConfig(),
+def run_episode(policy: LeaderPolicy, params: EnvParams, cfg: EpisodeConfig = EpisodeConfig(),
                 rng: np.random.Generator | None = None, record: bool = False, hook: StepHook | None = None
                 ) -> EpisodeResult:
     """One episode of `policy` in the MuJoCo world of `params` → `EpisodeResult`. `rng` draws the LiDAR noise

@@ -29,6 +29,7 @@ import numpy as np
 
 from lfjax.env import geometry as geo
 from lfjax.env.dynamics import PRESETS
+from lfjax.env.params import EnvParams
 
 TIMESTEP = 0.002  # s, the physics step (50 per 0.1 s control step)
 ROBOT_MASS = 12.0  # kg
@@ -77,12 +78,12 @@ def servo_gains(robot: RobotClass, mass: float = ROBOT_MASS, radius: float = ROB
             "yaw": (inertia / tau, inertia * robot.alpha)}
 
 
-def _segments(params: geo.EnvParams) -> np.ndarray:
+def _segments(params: EnvParams) -> np.ndarray:
     """The 7 wall segments of `params` in float64 → [7, 4] (rows as `geometry.wall_segments`)."""
     return np.asarray(geo.wall_segments(params), np.float64)
 
 
-def wall_boxes(params: geo.EnvParams) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
+def wall_boxes(params: EnvParams) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
     """Each wall as (name, box centre (x, y), half sizes (along x, along y)) → 7 entries.
 
     The bottom, left and top walls, seen only from inside, lie outside the 8 × 8 m box with their inner face on
@@ -137,7 +138,7 @@ def _robot_xml(i: int, robot: RobotClass, rgba: str) -> tuple[str, str]:
 ROBOT_COLOURS = ("0.85 0.2 0.15 1", "0.15 0.35 0.85 1", "0.2 0.65 0.3 1", "0.6 0.3 0.7 1")
 
 
-def build_mjcf(params: geo.EnvParams, num_followers: int = 1, robot: RobotClass | str = "ideal") -> str:
+def build_mjcf(params: EnvParams, num_followers: int = 1, robot: RobotClass | str = "ideal") -> str:
     """The MJCF text of one mission: walls, milestone sites (gap, door, goal), a top-down camera and
     num_followers + 1 robots of one class (all at the origin: `MujocoWorld.set_poses` places them)."""
     robot = RobotClass.preset(robot) if isinstance(robot, str) else robot

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from lfjax.env import geometry as geo
+from lfjax.env.params import EnvParams
 from lfjax.sim import lidar
 from lfjax.sim.model import TIMESTEP, RobotClass, build_mjcf
 
@@ -31,7 +32,7 @@ class MujocoWorld:
     """The physics of one mission: N + 1 robots (row 0 the leader) of one robot class among the walls of one
     `EnvParams` geometry."""
 
-    def __init__(self, params: geo.EnvParams, num_followers: int = 1, robot: RobotClass | str = "ideal"):
+    def __init__(self, params: EnvParams, num_followers: int = 1, robot: RobotClass | str = "ideal"):
         self.params = params
         self.robot = RobotClass.preset(robot) if isinstance(robot, str) else robot
         self.num_robots = num_followers + 1

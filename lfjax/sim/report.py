@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from lfjax.env import geometry as geo
-from lfjax.evaluate import wilson_interval
+from lfjax.env.params import EnvParams
+from lfjax.evaluation.evaluator import wilson_interval
 from lfjax.sim.episode import BREACH_LABELS, PRECEDENCE, EpisodeResult
 from lfjax.sim.model import ROBOT_MASS, ROBOT_RADIUS, TIMESTEP, RobotClass
 from lfjax.sim.mujoco_world import CONTACT_KINDS, SUBSTEPS
@@ -17,13 +17,13 @@ from lfjax.sim.mujoco_world import CONTACT_KINDS, SUBSTEPS
 DT = 0.1  # s, the control step
 
 
-def geometry_row(params: geo.EnvParams) -> dict[str, float]:
+def geometry_row(params: EnvParams) -> dict[str, float]:
     """The drawn geometry and start pose as plain floats (rounded to 0.1 mm / 0.1 mrad)."""
     keys = ("wall_y", "gap_x", "gap_width", "door_y", "door_width", "start_x", "start_y", "start_theta")
     return {k: round(float(np.asarray(getattr(params, k))), 4) for k in keys}
 
 
-def episode_row(i: int, params: geo.EnvParams, r: EpisodeResult, seconds: float) -> dict[str, Any]:
+def episode_row(i: int, params: EnvParams, r: EpisodeResult, seconds: float) -> dict[str, Any]:
     """One episode's JSON row (no per-step traces)."""
     return {"episode": i, **geometry_row(params), "outcome": r.outcome, "steps": r.steps, "contacts": r.contacts,
             "training_outcome": r.training_outcome, "training_steps": r.training_steps,

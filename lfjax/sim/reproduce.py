@@ -17,11 +17,11 @@ import numpy as np
 from lfjax_runtime import LeaderPolicy
 
 import lfjax
-from lfjax.env import geometry as geo
 from lfjax.env.dynamics import DynamicsConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.faults import FaultConfig, as_fault_params
 from lfjax.env.outcome import OUTCOMES
+from lfjax.env.params import EnvParams
 from lfjax.env.wrappers import FrameStack
 from lfjax.resources import repository_root
 from lfjax.sim.episode import EpisodeConfig, EpisodeResult, run_episode
@@ -52,14 +52,14 @@ class JaxEpisodes:
         self.faults = as_fault_params({"lidar_noise": lidar_noise})
         net, env = policy.network, self.env
 
-        def step(p: Any, state: Any, params: geo.EnvParams, key: jax.Array) -> tuple[Any, jax.Array]:
+        def step(p: Any, state: Any, params: EnvParams, key: jax.Array) -> tuple[Any, jax.Array]:
             a = jnp.argmax(net.apply(p, state.obs[None]), -1)[0].astype(jnp.int32)
             return env.step(key, state, a, params), a
 
         self._reset = jax.jit(env.reset)
         self._step = jax.jit(step)
 
-    def run(self, params: geo.EnvParams, seed: int = 0) -> dict[str, Any]:
+    def run(self, params: EnvParams, seed: int = 0) -> dict[str, Any]:
         """One episode → {"actions": [T] ints, "outcome": label, "steps": T}; `seed` keys its noise draws (the
         nominal world draws nothing that matters: no faults, a lossless channel, fixed dynamics)."""
         params = params.replace(faults=self.faults)
@@ -85,7 +85,7 @@ def compare(jax_ep: dict[str, Any], sim: EpisodeResult) -> dict[str, Any]:
             "sim_training_steps": sim.training_steps, "outcome_agrees": jax_ep["outcome"] == sim.training_outcome}
 
 
-def reproduce(folder: str | Path, geometries: list[geo.EnvParams], cfg: EpisodeConfig = REPRODUCTION,
+def reproduce(folder: str | Path, geometries: list[EnvParams], cfg: EpisodeConfig = REPRODUCTION,
               jax_dynamics: DynamicsConfig | None = None) -> list[dict[str, Any]]:
     """`compare` for every geometry: the exported folder in MuJoCo against its source run in JAX (nominal, or
     under `jax_dynamics`)."""

@@ -38,7 +38,7 @@ def _evaluate(seed_dir: Path, episodes: int) -> dict:
     import jax
 
     import lfjax
-    from lfjax.evaluate import EVAL_KEY
+    from lfjax.evaluation.evaluator import EVAL_KEY
 
     policy, key = lfjax.load_policy(seed_dir), jax.random.PRNGKey(EVAL_KEY)
     return {g: lfjax.evaluate(policy, g, num_episodes=episodes, key=key) for g in ("hard", "generalization")}

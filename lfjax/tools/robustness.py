@@ -40,7 +40,7 @@ def measure(runs: dict[str, Path], grid: dict, episodes: int, key: int) -> dict:
     import jax
 
     import lfjax
-    from lfjax.evaluate import evaluate_many
+    from lfjax.evaluation.evaluator import evaluate_many
 
     def success(policies: list, geometry: str, faults: dict) -> list[float]:  # one program for all seeds
         return [m["success_rate"] for m in evaluate_many(policies, geometry, episodes, jax.random.PRNGKey(key),

@@ -8,13 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
+from lfjax.env.params import EnvParams
 from lfjax.viz.draw import COLORS, draw_scene, draw_world, param_floats
 from lfjax.viz.trajectory import Trajectory
 
 
-def describe(traj: Trajectory, params: geo.EnvParams, label: str) -> list[str]:
+def describe(traj: Trajectory, params: EnvParams, label: str) -> list[str]:
     """The geometry and the outcome of an episode, as two lines."""
     p = param_floats(params)
     gap = np.hypot(*(traj.leader[:, :2] - traj.follower[:, :2]).T).min()
@@ -27,7 +27,7 @@ def describe(traj: Trajectory, params: geo.EnvParams, label: str) -> list[str]:
             f"{traj.final_goal_distance:.3f} m"]
 
 
-def animate(traj: Trajectory, params: geo.EnvParams, config: EnvConfig, title: str, out: Path, *, every: int = 2,
+def animate(traj: Trajectory, params: EnvParams, config: EnvConfig, title: str, out: Path, *, every: int = 2,
             fps: float = 10.0, dpi: int = 80, hold: float = 1.5) -> dict[str, Any]:
     """Write the episode as a GIF, one frame every `every` steps, the last held `hold` s → frame counts (the
     caller picks the matplotlib backend: `Agg` off screen)."""

@@ -16,6 +16,7 @@ from matplotlib.patches import Arc, Circle, Polygon
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.lidar import beam_offsets
+from lfjax.env.params import EnvParams
 from lfjax.viz.trajectory import Trajectory
 
 COLORS = {
@@ -34,12 +35,12 @@ COLORS = {
 # Geometry
 
 
-def param_floats(params: geo.EnvParams) -> dict[str, float]:
+def param_floats(params: EnvParams) -> dict[str, float]:
     """An unbatched `EnvParams`'s scalar fields as plain floats (the nested fault levels left out)."""
     return {k: float(np.asarray(v)) for k, v in params.__dict__.items() if k != "faults"}
 
 
-def world_segments(params: geo.EnvParams) -> np.ndarray:
+def world_segments(params: EnvParams) -> np.ndarray:
     """The wall segments as a numpy array [7, 2, 2] of ((x0, y0), (x1, y1))."""
     return np.asarray(geo.wall_segments(params)).reshape(-1, 2, 2)
 
@@ -74,7 +75,7 @@ def _dimension(ax: Axes, p0: tuple[float, float], p1: tuple[float, float], color
                             "mutation_scale": 7})
 
 
-def draw_world(ax: Axes, params: geo.EnvParams, *, annotate: bool = True, wall_lw: float = 4.0,
+def draw_world(ax: Axes, params: EnvParams, *, annotate: bool = True, wall_lw: float = 4.0,
                goal_radius: float = 0.30, fontsize: float = 7.5, ticks: bool = True) -> None:
     """Walls as thick lines, the gap and door widths (dimension arrows + labels), the goal and its radius."""
     p = param_floats(params)
@@ -208,7 +209,7 @@ def draw_trajectory(ax: Axes, traj: Trajectory, *, follower: bool = True, lw: fl
                     color=COLORS["follower"], zorder=4, label=follower_label if k == 0 else None)
 
 
-def draw_scene(ax: Axes, traj: Trajectory, t: int, params: geo.EnvParams, config: EnvConfig, *,
+def draw_scene(ax: Axes, traj: Trajectory, t: int, params: EnvParams, config: EnvConfig, *,
                lidar: bool = True, d_coll: bool = True, target: bool = True, d_des: bool = False,
                fontsize: float = 7.0) -> dict[str, Any]:
     """Leader (L) and followers (F, or F1 … FN) at step `t` of `traj`, the LiDAR rays, the d_coll arc and

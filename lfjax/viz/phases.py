@@ -7,10 +7,10 @@ from typing import Any
 
 import jax
 
-from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.curriculum import CurriculumConfig, sample_episode_params, stage
 from lfjax.env.env import LeaderFollowerEnv
+from lfjax.env.params import EnvParams
 from lfjax.viz.draw import COLORS, draw_scene, draw_trajectory, draw_world, param_floats
 from lfjax.viz.trajectory import Trajectory, make_rollout
 
@@ -19,7 +19,7 @@ PHASE_EPISODES = (0, 20_000, 35_000)
 
 
 def phase_params(key: jax.Array, cfg: CurriculumConfig | None = None,
-                 episodes: tuple[int, ...] = PHASE_EPISODES) -> list[tuple[int, Any, geo.EnvParams]]:
+                 episodes: tuple[int, ...] = PHASE_EPISODES) -> list[tuple[int, Any, EnvParams]]:
     """(episode, stage, geometry) per phase: `sample_episode_params` under `stage(cfg, episode)`, one key each."""
     cfg = CurriculumConfig() if cfg is None else cfg
     keys = jax.random.split(key, len(episodes))

@@ -1,5 +1,5 @@
 """One episode of a policy recorded state by state → a numpy `Trajectory`, on the evaluator's rollout
-(`lfjax.evaluate.record_episode`): the same engine that scores policies draws them."""
+(`lfjax.evaluation.record_episode`): the same engine that scores policies draws them."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lfjax.env import geometry as geo
 from lfjax.env.env import EnvState, LeaderFollowerEnv
 from lfjax.env.outcome import OUTCOMES
-from lfjax.evaluate import record_episode
+from lfjax.env.params import EnvParams
+from lfjax.evaluation.evaluator import record_episode
 
 
 @dataclasses.dataclass
@@ -48,7 +48,7 @@ class Trajectory:
         return self.targets[:, 0]
 
 
-def action_sequence_policy(actions: Any) -> Callable[[EnvState, geo.EnvParams, jax.Array, jax.Array], jax.Array]:
+def action_sequence_policy(actions: Any) -> Callable[[EnvState, EnvParams, jax.Array, jax.Array], jax.Array]:
     """A policy that plays a fixed sequence of action indices (the last one repeats after the end)."""
     seq = jnp.asarray(actions, jnp.int32)
     return lambda s, p, t, k: seq[jnp.minimum(t, seq.shape[0] - 1)]
@@ -93,7 +93,7 @@ def make_rollout(env: LeaderFollowerEnv, policy: Any, num_steps: int | None = No
     return fn
 
 
-def rollout(env: LeaderFollowerEnv, policy: Any, params: geo.EnvParams, key: jax.Array | None = None,
+def rollout(env: LeaderFollowerEnv, policy: Any, params: EnvParams, key: jax.Array | None = None,
             num_steps: int | None = None) -> Trajectory:
     """One episode of `policy` on `params` (compiles each call; keep `make_rollout`'s function to reuse it)."""
     return make_rollout(env, policy, num_steps)(params, key)

@@ -1,4 +1,4 @@
-"""The Q-network of an exported lfjax policy in plain numpy: the same function as `lfjax.agent.networks.QNetwork`.
+"""The Q-network of an exported lfjax policy in plain numpy: the same function as `lfjax.learners.networks.QNetwork`.
 
     q = q_values(weights, shape, obs)   # obs [B, 36·frame_stack] → Q [B, num_actions]
 

@@ -36,11 +36,11 @@ import jax.numpy as jnp
 from brax.envs import base as brax_base
 from flax import struct
 
-from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.geometry import GeometrySpec, as_distribution
 from lfjax.env.outcome import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
+from lfjax.env.params import EnvParams, as_arrays
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack, FrameStackState
 
@@ -51,7 +51,7 @@ NO_TIME_LIMIT = 2**30  # steps; "never" for the env's own time-out when time_lim
 @struct.dataclass
 class BraxPipelineState:
     env_state: FrameStackState
-    params: geo.EnvParams
+    params: EnvParams
     key: jax.Array  # the channel's key stream (split every step)
 
 
@@ -95,7 +95,7 @@ class BraxLeaderFollower(brax_base.Env):
         return self.config.dt
 
     def reset(self, rng: jax.Array) -> brax_base.State:
-        params = geo.as_arrays(self.distribution.sample(rng))
+        params = as_arrays(self.distribution.sample(rng))
         s = self._env.reset(rng, params)
         zero = jnp.zeros((), jnp.float32)
         return brax_base.State(

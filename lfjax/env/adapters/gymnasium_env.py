@@ -40,6 +40,7 @@ from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.geometry import GeometrySpec, as_distribution
 from lfjax.env.outcome import OUTCOMES
+from lfjax.env.params import EnvParams, as_arrays
 from lfjax.env.reward import REWARD_TERMS
 from lfjax.env.wrappers import FrameStack
 
@@ -58,7 +59,7 @@ def _compiled(config: EnvConfig, frame_stack: int):
 
     @jax.jit
     def sample(key, dist):
-        return geo.as_arrays(dist.sample(key))
+        return as_arrays(dist.sample(key))
 
     @jax.jit
     def reset(key, params):
@@ -119,7 +120,7 @@ class LeaderFollowerGymEnv(gym.Env):
         if params is None:
             params = self._sample(key, self.distribution)
         else:
-            params = geo.as_arrays(geo.validate_params(params))
+            params = as_arrays(geo.validate_params(params))
         self._params = params
         self._state, out = self._reset(key, params)
         obs, _, _, _, info = self._to_numpy(out)
@@ -141,7 +142,7 @@ class LeaderFollowerGymEnv(gym.Env):
         return obs, float(out["reward"]), bool(out["terminated"]), bool(out["truncated"]), info
 
     @property
-    def params(self) -> geo.EnvParams | None:
+    def params(self) -> EnvParams | None:
         """This episode's geometry (None before the first reset)."""
         return self._params
 
@@ -151,7 +152,7 @@ class LeaderFollowerGymEnv(gym.Env):
         return render_rgb(self._state, self._params, self.config)
 
 
-def render_rgb(state, params: geo.EnvParams | None, config: EnvConfig, size: int = 160) -> np.ndarray:
+def render_rgb(state, params: EnvParams | None, config: EnvConfig, size: int = 160) -> np.ndarray:
     """Top-down view → uint8 [size, size, 3]: walls black, goal green, leader red, followers blue."""
     img = np.full((size, size, 3), 255, np.uint8)
     if state is None or params is None:

@@ -29,6 +29,7 @@ from lfjax.env.dynamics import DynamicsConfig, preset
 from lfjax.env.env import LeaderFollowerEnv
 from lfjax.env.faults import FaultConfig, FaultParams
 from lfjax.env.outcome import COLLISION_FOLLOWER, COLLISION_LEADER, COLLISION_ROBOTS, SUCCESS, TIMEOUT
+from lfjax.env.params import EnvParams, as_arrays
 from lfjax.env.world import world_distribution
 from lfjax.env.wrappers import FrameStack
 from lfjax.policy import Policy
@@ -149,7 +150,7 @@ def _start_tally(state: Any, act_key: jax.Array, n: int, num_followers: int) -> 
     )
 
 
-def _advance(env: FrameStack, act: Callable, policy_params: Any, params: geo.EnvParams, c: dict
+def _advance(env: FrameStack, act: Callable, policy_params: Any, params: EnvParams, c: dict
              ) -> tuple[dict, jax.Array]:
     """One greedy step of every env; an episode's tallies stop at its end → (carry, actions [n])."""
     n = c["done"].shape[0]
@@ -204,14 +205,14 @@ def rollout_episodes(
 class _Exactly:
     """A geometry distribution of one geometry, with no start jitter: every episode on exactly `params`."""
 
-    params: geo.EnvParams
+    params: EnvParams
 
-    def sample(self, key: jax.Array) -> geo.EnvParams:
+    def sample(self, key: jax.Array) -> EnvParams:
         del key
         return self.params
 
 
-def record_episode(policy: Any, params: geo.EnvParams, key: jax.Array | None = None,
+def record_episode(policy: Any, params: EnvParams, key: jax.Array | None = None,
                    env_config: EnvConfig | None = None, num_steps: int | None = None) -> dict[str, Any]:
     """One episode of `policy` on exactly `params` (no start jitter: the geometry as given), every step kept.
 
@@ -230,7 +231,7 @@ def record_episode(policy: Any, params: geo.EnvParams, key: jax.Array | None = N
     policy_key, act, policy_params = _policy_program(policy)
     run = _compiled_rollout(policy_key, _Uncompared(act), int(getattr(policy, "frame_stack", 1)), env_config, 1, n)
     geo_key, act_key = jax.random.split(jax.random.PRNGKey(0) if key is None else key)
-    out = run(policy_params, _Exactly(geo.as_arrays(params)), geo_key, act_key)
+    out = run(policy_params, _Exactly(as_arrays(params)), geo_key, act_key)
     first = lambda tree: jax.tree_util.tree_map(lambda x: x[0], tree)  # noqa: E731  (the one episode)
     per_step = lambda tree: jax.tree_util.tree_map(lambda x: x[:, 0], tree)  # noqa: E731
     return {k: first(v) for k, v in out.items() if k not in ("states", "actions")} | {
@@ -245,7 +246,7 @@ def _compiled_batch(policy_key: Any, act: Callable, frame_stack: int, env_config
     return jax.jit(jax.vmap(run, in_axes=(0, None, None, None)))
 
 
-def _setting(policy: Any, params: geo.EnvParams | str, num_episodes: int, key: jax.Array | None,
+def _setting(policy: Any, params: EnvParams | str, num_episodes: int, key: jax.Array | None,
              env_config: EnvConfig | None, faults: FaultParams | dict | None,
              dynamics: DynamicsConfig | str | None = None) -> tuple[geo.GeometryDistribution, EnvConfig, jax.Array]:
     """Validated (distribution, env config, key) of an evaluation (see `evaluate`)."""
@@ -272,7 +273,7 @@ def dynamics_config(dynamics: DynamicsConfig | str | None) -> DynamicsConfig:
     return dynamics
 
 
-def _metrics(res: dict, params: geo.EnvParams | str, env_config: EnvConfig) -> dict[str, Any]:
+def _metrics(res: dict, params: EnvParams | str, env_config: EnvConfig) -> dict[str, Any]:
     out = summarize(np.asarray(res["outcome"]), np.asarray(res["steps"]), np.asarray(res["final_distance"]),
                     env_config.dt)
     out["return_mean"] = float(np.mean(res["ret"]))
@@ -330,7 +331,7 @@ def formation_metrics(outcome: np.ndarray, steps: np.ndarray, spacing_sq: np.nda
 
 def evaluate(
     policy: Any,
-    params: geo.EnvParams | str = "hard",
+    params: EnvParams | str = "hard",
     num_episodes: int = 500,
     key: jax.Array | None = None,
     env_config: EnvConfig | None = None,
@@ -351,7 +352,7 @@ def evaluate(
 
 def evaluate_many(
     policies: list[Policy],
-    params: geo.EnvParams | str = "hard",
+    params: EnvParams | str = "hard",
     num_episodes: int = 500,
     key: jax.Array | None = None,
     *,

@@ -23,6 +23,7 @@ import numpy as np
 from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.env import LeaderFollowerEnv
+from lfjax.env.params import EnvParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,7 +37,7 @@ class Excitation:
 
 
 def spacing_errors(cfg: EnvConfig, frequencies: np.ndarray, excitation: Excitation = Excitation(),
-                   params: geo.EnvParams | None = None, key: jax.Array | None = None) -> tuple[np.ndarray, int]:
+                   params: EnvParams | None = None, key: jax.Array | None = None) -> tuple[np.ndarray, int]:
     """Each link's spacing ‖p_{i−1} − p_i‖ (p_0 the leader) at every step of one run per frequency →
     ([F, T, N], the first analysed step). `params` sets the channel (default: the fixed lossless one); one
     env key per run, the same for every frequency."""
@@ -76,7 +77,7 @@ def amplitudes(spacing: np.ndarray, frequencies: np.ndarray, start: int, dt: flo
 
 
 def spacing_amplitudes(cfg: EnvConfig, frequencies: np.ndarray, excitation: Excitation = Excitation(),
-                       params: geo.EnvParams | None = None, key: jax.Array | None = None) -> np.ndarray:
+                       params: EnvParams | None = None, key: jax.Array | None = None) -> np.ndarray:
     """`amplitudes` of `spacing_errors` → [F, N]."""
     spacing, start = spacing_errors(cfg, frequencies, excitation, params, key)
     return amplitudes(spacing, frequencies, start, cfg.dt)

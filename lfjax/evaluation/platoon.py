@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -21,6 +20,7 @@ from lfjax.env import geometry as geo
 from lfjax.env.config import EnvConfig
 from lfjax.env.outcome import OUTCOMES
 from lfjax.env.world import world_distribution
+from lfjax.evaluation.evaluator import _action_table_name, evaluate, record_episode
 
 ROW_METRICS = ("success_rate", "success_ci95", "collision_rate", "collision_leader_rate", "collision_follower_rate",
                "collision_robots_rate", "timeout_rate", "time_to_goal_mean", "time_to_last_out_mean",
@@ -39,8 +39,7 @@ def channel_distribution(geometry: str, packet_loss: float = 0.0, delay_min: int
 
 def base_env_config(policy: Any) -> EnvConfig:
     """The env config a policy was trained with (a learned policy's own, else the default with its table)."""
-    ev = sys.modules["lfjax.evaluate"]  # the module (`lfjax.evaluate` the attribute is the function)
-    return getattr(policy, "env_config", None) or EnvConfig(action_table=ev._action_table_name(policy))
+    return getattr(policy, "env_config", None) or EnvConfig(action_table=_action_table_name(policy))
 
 
 def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SOLVED_GEOMETRIES,
@@ -54,9 +53,6 @@ def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SO
     Every cell uses the same evaluation key (common random numbers across cells). `burst_lengths` > 0 loses
     each cell's `packet_loss` in bursts of that mean length (Gilbert–Elliott, world.md §17); a lossless cell
     is run once, at 0. `follower_laws` are `EnvConfig.follower_law`s (world.md §17)."""
-    import lfjax.evaluate  # noqa: F401  (registers the module)
-
-    ev = sys.modules["lfjax.evaluate"]
     rows = []
     cells = itertools.product(policies.items(), num_followers, topologies, success_modes, geometries,
                               packet_losses, burst_lengths, follower_laws)
@@ -67,7 +63,7 @@ def platoon_grid(policies: Mapping[str, Any], geometries: Iterable[str] = geo.SO
         cfg = dataclasses.replace(base_env_config(policy), num_followers=int(n), follower_topology=topology,
                                   success_mode=mode, bursts=burst > 0, follower_law=law)
         dist = channel_distribution(geometry, float(loss), tau_delay=cfg.tau_delay, burst_length=float(burst))
-        m = ev.evaluate(policy, dist, num_episodes=num_episodes, key=key, env_config=cfg)
+        m = evaluate(policy, dist, num_episodes=num_episodes, key=key, env_config=cfg)
         row = {"policy": name, "geometry": geometry, "num_followers": int(n), "packet_loss": float(loss),
                "burst_length": float(burst), "topology": topology, "success_mode": mode, "follower_law": law}
         row.update({k: m[k] for k in ROW_METRICS})
@@ -84,14 +80,11 @@ def robot_contacts(policy: Any, geometry: str, env_config: EnvConfig, packet_los
     collision, the time (s) and the closest pair's robot indices (0 the leader, k follower k)."""
     import numpy as np
 
-    import lfjax.evaluate  # noqa: F401  (registers the module)
-
-    ev = sys.modules["lfjax.evaluate"]
     dist = channel_distribution(geometry, packet_loss, tau_delay=env_config.tau_delay, burst_length=burst_length)
     out = []
     for k in range(num_episodes):
         k_geo, k_run = jax.random.split(jax.random.fold_in(key, k))
-        rec = ev.record_episode(policy, dist.sample(k_geo), k_run, env_config=env_config)
+        rec = record_episode(policy, dist.sample(k_geo), k_run, env_config=env_config)
         if OUTCOMES[int(rec["outcome"])] != "collision_robots":
             continue
         t = int(rec["steps"])

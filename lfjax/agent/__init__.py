@@ -1,1 +1,0 @@
-"""The learner: Q-networks, replay buffers (PER and uniform) and the DQN update."""
