@@ -132,48 +132,65 @@ def land(task: SweepTask, dest: Path, eval_episodes: int) -> None:
         raise RuntimeError(f"scoring {run} failed: {done.stderr[-2000:]}")
 
 
-def start_ray(address: str | None, workers: int):
-    """The Ray module, connected: to the cluster at `address`, or to a new local instance of `workers` CPUs."""
+def ray_module():
+    """Ray, imported (a clear error when the `cluster` extra is not installed)."""
     try:
         import ray
     except ImportError:
         raise ValueError('lfjax sweep needs Ray: pip install -e ".[cluster]"') from None
+    return ray
+
+
+def start_ray(address: str | None, workers: int):
+    """The Ray module, connected: to the cluster at `address`, or to a new local instance of `workers` CPUs."""
+    ray = ray_module()
     if address:
         ray.init(address=address, log_to_driver=False)
     else:
-        if not (isinstance(workers, int) and workers >= 1):
-            raise ValueError(f"--workers must be an int in [1, inf), got {workers!r}")
         ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     return ray
 
 
-def run_sweep(tasks: list[SweepTask], stop: Path, ray, cpus_per_task: int = 1, eval_episodes: int = 500,
-          land_in: Path | None = None, progress: bool = True) -> list[dict]:
+def run_sweep(tasks: list[SweepTask], stop: Path, connect, cpus_per_task: int = 1, eval_episodes: int = 500,
+              land_in: Path | None = None, progress: bool = True) -> list[dict]:
     """Run the tasks on Ray, as many at once as the cluster's CPUs hold (`cpus_per_task` each), submitting a
-    task only while `stop` does not exist; a finished task is landed as it comes back (`land_in`)."""
+    task only while `stop` does not exist; a finished task is landed as it comes back (`land_in`). Ray is
+    started (`connect()`, once) only for a task that trains: a finished task is skipped here, so a re-run of a
+    finished or stopped sweep starts none."""
     from tqdm import tqdm
 
-    remote = ray.remote(num_cpus=cpus_per_task, max_retries=3)(run_task)
-    slots = max(1, int(ray.cluster_resources().get("CPU", 1) // cpus_per_task))
     pending = [t for t in tasks if land_in is None or not landed(t, land_in)]
     rows = [_row(t) | {"status": "landed already"} for t in tasks if t not in pending]
     running, bar = {}, tqdm(total=len(tasks), initial=len(rows), desc="sweep tasks", disable=not progress)
-    while pending or running:
-        while pending and len(running) < slots and not stop.exists():
-            task = pending.pop(0)
-            # a task that lands is scored on landing, with every seed landed beside it: not twice
-            running[remote.remote(task, 0 if land_in is not None else eval_episodes)] = task
-        if not running:
-            rows += [_row(t) | {"status": "not started (STOP)"} for t in pending]
-            break
-        (ready,), _ = ray.wait(list(running), num_returns=1)
-        task, row = running.pop(ready), ray.get(ready)
+    ray = remote = None
+    slots = 0
+
+    def done(task: SweepTask, row: dict) -> None:
         if land_in is not None and row["status"] in ("finished", "skipped"):
             land(task, land_in, eval_episodes)
             row["landed"] = str(land_in / task.name)
         rows.append(row)
         bar.update(1)
         bar.set_postfix_str(f"{task.name}/{task.leg}: {row['status']}")
+
+    for task in [t for t in pending if t.finished()]:  # what run_task would answer, without a worker, STOP or not
+        pending.remove(task)
+        done(task, run_task(task, 0))
+    while pending or running:
+        while pending and len(running) < max(slots, 1) and not stop.exists():
+            task = pending.pop(0)
+            if ray is None:
+                ray = connect()
+                remote = ray.remote(num_cpus=cpus_per_task, max_retries=3)(run_task)
+                slots = max(1, int(ray.cluster_resources().get("CPU", 1) // cpus_per_task))
+            # a task that lands is scored on landing, with every seed landed beside it: not twice
+            running[remote.remote(task, 0 if land_in is not None else eval_episodes)] = task
+        if not running:
+            rows += [_row(t) | {"status": "not started (STOP)"} for t in pending]
+            break
+        (ready,), _ = ray.wait(list(running), num_returns=1)
+        task = running.pop(ready)
+        done(task, ray.get(ready))
     bar.close()
     order = {t.out: i for i, t in enumerate(tasks)}
     return sorted(rows, key=lambda r: order[Path(r["out"])])
@@ -232,16 +249,25 @@ def main(argv: list[str] | None = None, prog: str = "lfjax sweep") -> int:
             raise ValueError(f"--cpus-per-task must be an int in [1, inf), got {args.cpus_per_task}")
         passed = [a for kv in args.set for a in ("--set", kv)]
         passed += ["--snapshot-every", str(args.snapshot_every)] if args.snapshot_every is not None else []
+        if not args.address and args.workers < 1:
+            raise ValueError(f"--workers must be an int in [1, inf), got {args.workers!r}")
         tasks = plan(args.config, parse_seeds(args.seed), args.seeds_per_task, out, tuple(passed))
-        ray = start_ray(args.address, args.workers)
+        ray_module()
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    started = []  # Ray, once a task needs it
+
+    def connect():
+        started.append(start_ray(args.address, args.workers))
+        return started[0]
+
     try:
-        rows = run_sweep(tasks, out / "STOP", ray, args.cpus_per_task, args.eval_episodes,
-                        Path(args.land) if args.land else None, progress=not args.no_progress)
+        rows = run_sweep(tasks, out / "STOP", connect, args.cpus_per_task, args.eval_episodes,
+                         Path(args.land) if args.land else None, progress=not args.no_progress)
     finally:
-        ray.shutdown()
+        for ray in started:
+            ray.shutdown()
     record = write_record(out, rows, command_line(prog, argv), time.perf_counter() - start)
     for r in rows:
         print(f"{r['name']}/{Path(r['out']).name}: {r['status']}" + (f" ({r['seconds']} s)" if r.get("seconds") else ""))

@@ -55,7 +55,7 @@ def main() -> None:
     else:
         config = load_config(args.config, {"run": {"chunk_steps": args.chunk_steps}})
         out = {**bench_dqn(config, args.chunk_steps, args.repeats),
-               "config": args.config, "chunk_steps": args.chunk_steps, "repeats": args.repeats, **pqn, **meta}
+               "config": _repo_path(args.config), "chunk_steps": args.chunk_steps, "repeats": args.repeats, **pqn, **meta}
     print(json.dumps(out, indent=1))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")

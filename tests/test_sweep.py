@@ -91,3 +91,21 @@ def test_sweep_on_local_ray_with_two_workers(tmp_path):
 def test_a_task_row_names_its_run(tmp_path):
     task = SweepTask("pqn_smoke", "pqn_smoke", (4,), tmp_path / "pqn_smoke" / "seeds4")
     assert task.leg == "seeds4" and not task.finished()
+
+
+def test_finished_or_stopped_tasks_start_no_ray(tmp_path):
+    from lfjax.sweep import run_sweep
+
+    def no_ray():
+        raise AssertionError("Ray was started for a sweep with nothing to train")
+
+    done = SweepTask("pqn_smoke", "pqn_smoke", (0,), tmp_path / "pqn_smoke" / "seeds0")
+    (done.out / "seed0").mkdir(parents=True)
+    (done.out / "seed0" / "summary.json").write_text("{}")
+    todo = SweepTask("pqn_smoke", "pqn_smoke", (1,), tmp_path / "pqn_smoke" / "seeds1")
+    (tmp_path / "STOP").touch()
+    rows = run_sweep([done, todo], tmp_path / "STOP", no_ray, progress=False)
+    assert [r["status"] for r in rows] == ["skipped", "not started (STOP)"]
+    (tmp_path / "STOP").unlink()
+    with pytest.raises(AssertionError, match="Ray was started"):  # and a task that trains does start it
+        run_sweep([done, todo], tmp_path / "STOP", no_ray, progress=False)

@@ -167,6 +167,24 @@ def _us(part: str) -> float:
     return f("bench_env")["breakdown"]["us_per_batched_step"][part]
 
 
+def _scan() -> float:
+    return f("bench_env")["lidar"]["us_per_batched_scan"]
+
+
+def _trig(part: str) -> float:
+    return f("bench_env")["trig_free_bound"]["us_per_batched_step"][part]["trig_free_us"]
+
+
+def _pqn_iteration() -> str:
+    pqn, dqn = _bt("pqn_env_steps_per_s_1seed"), _bt("env_steps_per_s_1seed")
+    return (f"{_bt('pqn_iteration_ms'):.1f} ms, i.e. **{pqn / 1e3:.1f}k env-steps/s** (target ≥ 30k {_mark(pqn >= 30e3)}; "
+            f"the DQN loop in the same run: {dqn / 1e3:.1f}k, so {pqn / dqn:.1f}×)")
+
+
+def _mark(met: bool) -> str:
+    return "✓" if met else "✗"
+
+
 def _bt(k: str) -> float:
     return f("bench_train")[k]
 
@@ -176,12 +194,17 @@ BENCH = {
     "bench_env.steps_12": lambda: f"{_env(12)['steps_per_s'] / 1e6:.2f} M",
     "bench_env.us_12": lambda: f"{_env(12)['us_per_batched_step']:.1f} µs",
     "bench_env.over_lidar": lambda: f"{f('bench_env')['env_step_over_lidar']:.1f}×",
-    "bench_env.bare_over_lidar": lambda: f"{_us('bare_env_step') / f('bench_env')['lidar']['us_per_batched_scan']:.1f}×",
+    "bench_env.bare_over_lidar": lambda: f"{_us('bare_env_step') / _scan():.1f}×",
     "bench_env.us_full": lambda: f"{_us('full_stack'):,.0f}",
     "bench_env.us_no_reset": lambda: f"{_us('without_autoreset_reset'):,.0f}",
     "bench_env.us_no_stack": lambda: f"{_us('without_frame_stack'):,.0f}",
     "bench_env.us_bare": lambda: f"{_us('bare_env_step'):,.0f}",
     "bench_env.commit": lambda: f"`{f('bench_env')['git_commit'][:7]}`",
+    "bench_env.trig_bare": lambda: f"{_trig('bare_env_step') / _scan():.1f}×",
+    "bench_env.trig_full": lambda: f"{_trig('full_stack') / _scan():.1f}×",
+    "bench_env.reset_share": lambda: (f"≈ {(_us('full_stack') - _us('without_autoreset_reset')) / 1e3:.1f} ms of "
+                                      f"{_us('full_stack') / 1e3:.1f}"),
+    "bench_env.no_reset_over_lidar": lambda: f"{_us('without_autoreset_reset') / _scan():.1f}×",
     "bench_train.compile": lambda: (f"{_bt('compile_s'):.1f} s (5 seeds: {_bt('compile_s_5seeds'):.1f} s; "
                                     f"PQN: {_bt('pqn_compile_s'):.1f} s)"),
     "bench_train.fused": lambda: (f"{_bt('fused_over_bare'):.2f}× ({_bt('fused_step_ms'):.2f} vs {_bt('bare_update_ms'):.2f} ms; "
@@ -191,6 +214,24 @@ BENCH = {
                                 f"{_bt('env_steps_per_s_1seed') / 1e3:.1f}k); " + ", ".join(
                                     f"{k} {100 * v:.0f}%" for k, v in _bt('pqn_split_fraction').items())),
     "bench_train.commit": lambda: f"`{f('bench_train')['git_commit'][:7]}`",
+    "bench_train.bare_ms": lambda: f"{_bt('bare_update_ms'):.2f} ms",
+    "bench_train.fused_ms": lambda: f"{_bt('fused_step_ms'):.2f} ms",
+    "bench_train.five_seeds_ms": lambda: f"{_bt('fused_step_ms_5seeds'):.1f} ms",
+    "bench_train.per_overhead": lambda: f"+{100 * _bt('per_overhead'):.0f}%",
+    "bench_train.one_pass": lambda: (f"{100 * _bt('one_online_pass_change'):.0f}% slower "
+                                     f"({_bt('bare_update_ms_one_online_pass'):.2f} vs {_bt('bare_update_ms'):.2f} ms"),
+    "bench_train.pqn_iteration": lambda: _pqn_iteration(),
+    "bench_train.pqn_parts": lambda: f"{_bt('pqn_parts_over_iteration'):.2f}×",
+    **{f"bench_train.pqn_{part}_ms": (lambda part=part: f"{_bt('pqn_split_ms')[part]:.1f}")
+       for part in ("acting", "targets", "updates")},
+    **{f"bench_train.pqn_{part}_share": (lambda part=part: f"{100 * _bt('pqn_split_fraction')[part]:.0f}%")
+       for part in ("acting", "targets", "updates")},
+    # the targets table's marks, from the same numbers
+    "bench_env.steps_mark": lambda: _mark(_env(4096)["steps_per_s"] >= 0.5e6),
+    "bench_env.over_lidar_mark": lambda: _mark(f("bench_env")["env_step_over_lidar"] <= 3),
+    "bench_train.compile_mark": lambda: _mark(_bt("compile_s") <= 30),
+    "bench_train.fused_mark": lambda: _mark(_bt("fused_over_bare") <= 1.2),
+    "bench_train.pqn_mark": lambda: _mark(_bt("pqn_env_steps_per_s_1seed") >= 30e3),
     "run_times.full_min_per_seed": lambda: f"{_legs('runs/full')[0]['minutes_per_seed']} min",
     "run_times.full_min": lambda: f"{_legs('runs/full')[0]['minutes']} min",
     "pqn_solve.median_max": lambda: (f"median {f('pqn_solve')['summary']['time_to_solve_s_median']:.1f} s, max "
