@@ -17,9 +17,11 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 settings.register_profile("lfjax", derandomize=True)
 settings.load_profile("lfjax")
 
-# Under xdist (pyproject's addopts) the longest files start first, so the two workers end together.
-HEAVY_FIRST = ("test_train.py", "test_scripts.py", "test_pqn.py", "test_evaluate.py", "test_faults.py",
-               "test_platoon.py", "test_notebooks.py", "test_env.py")
+# Under xdist (pyproject's addopts) the longest files start first, longest first, so the two workers end together
+# (a file runs on one worker): the order of the files' totals in the slowest tests that time_commands.py records.
+HEAVY_FIRST = ("test_train.py", "test_scripts.py", "test_pqn.py", "test_evaluate.py", "test_hparam_sweep.py",
+               "test_distributed.py", "test_sweep.py", "test_platoon.py", "test_notebooks.py", "test_validator.py",
+               "test_faults.py", "test_sensing.py", "test_env.py", "test_learners.py")
 
 
 def pytest_sessionfinish(session):

@@ -31,7 +31,7 @@ for path in (ROOT / "runtime", ROOT / "runtime" / "ros2"):
 pytest.importorskip("cyclonedds")
 rosbags_typesys = pytest.importorskip("rosbags.typesys")
 
-from lfjax_ros2 import dds, dds_msgs  # noqa: E402
+from lfjax_ros2 import dds, dds_args, dds_msgs, dds_tf  # noqa: E402
 from lfjax_ros2.core import fill_pose, pose_of_transform  # noqa: E402
 from lfjax_ros2.probe import Probe, launch  # noqa: E402
 
@@ -126,20 +126,20 @@ def test_service_types_carry_the_request_header_before_the_ros_payload():
 
 
 def test_ros_args_are_read_as_ros2_reads_them():
-    args = dds.parse_ros_args(["prog", "--ros-args", "-p", "policy_dir:=/a b", "-p", "start_enabled:=true",
+    args = dds_args.parse_ros_args(["prog", "--ros-args", "-p", "policy_dir:=/a b", "-p", "start_enabled:=true",
                                "-p", "gap_centre:=[4.0, 4]", "-p", "delay_steps:=3", "-p", "d_des:=0.9",
                                "-p", "name:='007'", "-r", "__ns:=/robot1", "-r", "scan:=/front/scan", "--", "x"])
     assert args.params == {"policy_dir": "/a b", "start_enabled": True, "gap_centre": [4.0, 4], "delay_steps": 3,
                            "d_des": 0.9, "name": "007"}
     assert args.namespace == "/robot1" and args.remaps == {"scan": "/front/scan"}
-    assert dds.parse_value("[]") == [] and dds.parse_value("False") is False and dds.parse_value("1e-3") == 1e-3
+    assert dds_args.parse_value("[]") == [] and dds_args.parse_value("False") is False and dds_args.parse_value("1e-3") == 1e-3
     with pytest.raises(ValueError, match="--ros-args"):
-        dds.parse_ros_args(["--ros-args", "-p", "no_value"])
-    assert dds.resolve_name("scan", "/robot1", "n") == "/robot1/scan"
-    assert dds.resolve_name("/lfjax/enable", "/robot1", "n") == "/lfjax/enable"
-    assert dds.resolve_name("~/status", "/", "leader") == "/leader/status"
-    assert dds.resolve_name("scan", "/robot1", "n", {"scan": "/front/scan"}) == "/front/scan"
-    assert dds.resolve_name("leader_pose", "/f", "n", {"/f/leader_pose": "/l/leader_pose"}) == "/l/leader_pose"
+        dds_args.parse_ros_args(["--ros-args", "-p", "no_value"])
+    assert dds_args.resolve_name("scan", "/robot1", "n") == "/robot1/scan"
+    assert dds_args.resolve_name("/lfjax/enable", "/robot1", "n") == "/lfjax/enable"
+    assert dds_args.resolve_name("~/status", "/", "leader") == "/leader/status"
+    assert dds_args.resolve_name("scan", "/robot1", "n", {"scan": "/front/scan"}) == "/front/scan"
+    assert dds_args.resolve_name("leader_pose", "/f", "n", {"/f/leader_pose": "/l/leader_pose"}) == "/l/leader_pose"
 
 
 def _tf(parent: str, child: str, x: float, y: float, yaw: float, sec: int) -> Any:
@@ -156,7 +156,7 @@ def _compose(a: tuple, b: tuple) -> np.ndarray:
 
 
 def test_tf_buffer_composes_chains_and_refuses_unjoined_frames():
-    buf = dds.Buffer()
+    buf = dds_tf.Buffer()
     buf.set_transform(_tf("map", "odom", 1.0, 2.0, 0.5, 0), static=True)
     buf.set_transform(_tf("odom", "base_link", 0.3, -0.2, 1.2, 10))
     buf.set_transform(_tf("base_link", "laser", 0.1, 0.0, math.pi, 12))
@@ -173,10 +173,10 @@ def test_tf_buffer_composes_chains_and_refuses_unjoined_frames():
     want = np.linalg.solve(np.array([[math.cos(-0.3), -math.sin(-0.3)], [math.sin(-0.3), math.cos(-0.3)]]),
                            _compose((1.0, 2.0, 0.5), (0.3, -0.2, 1.2))[:2] - np.array([-1.0, 0.0]))
     np.testing.assert_allclose(pose_of_transform(cross.transform)[:2], want, atol=1e-9)
-    with pytest.raises(dds.TransformException, match="does not exist"):
+    with pytest.raises(dds_tf.TransformException, match="does not exist"):
         buf.lookup_transform("map", "nowhere")
     buf.set_transform(_tf("world", "island", 0, 0, 0, 1))
-    with pytest.raises(dds.TransformException, match="not connected"):
+    with pytest.raises(dds_tf.TransformException, match="not connected"):
         buf.lookup_transform("map", "island")
 
 

@@ -1,11 +1,13 @@
-"""The house rules of the package: no module in `lfjax/` over 400 lines, no function over 60, so a newcomer
-reads each top to bottom; and a script is a thin door (flags, one call, printing) of at most 150 lines."""
+"""The house rules of the packages: no module in `lfjax/` or `runtime/`'s two packages over 400 lines, no function
+over 60, so a newcomer reads each top to bottom; and a script is a thin door (flags, one call, printing) of at most
+150 lines."""
 
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "lfjax"
 SCRIPTS = PACKAGE.parent / "scripts"
+PACKAGES = (PACKAGE, PACKAGE.parent / "runtime" / "lfjax_runtime", PACKAGE.parent / "runtime" / "ros2" / "lfjax_ros2")
 MAX_MODULE_LINES, MAX_FUNCTION_LINES, MAX_SCRIPT_LINES = 400, 60, 150
 
 
@@ -26,11 +28,11 @@ def long_functions(root: Path = PACKAGE) -> list[str]:
 
 
 def test_no_module_over_400_lines():
-    assert long_modules() == []
+    assert [m for root in PACKAGES for m in long_modules(root)] == []
 
 
 def test_no_function_over_60_lines():
-    assert long_functions() == []
+    assert [f for root in PACKAGES for f in long_functions(root)] == []
 
 
 def test_the_checks_see_a_long_module_and_a_long_function(tmp_path):

@@ -22,9 +22,7 @@ and tools (`lfjax_ros2.wire`) that drive a graph from Python. Not here: paramete
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
-import re
 import signal
 import sys
 import threading
@@ -33,8 +31,7 @@ from collections.abc import Callable, Sequence
 from types import SimpleNamespace
 from typing import Any
 
-import numpy as np
-from cyclonedds.core import GuardCondition, InstanceState, Policy, Qos, ReadCondition, SampleState, ViewState, WaitSet
+from cyclonedds.core import GuardCondition, InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
@@ -42,135 +39,9 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 from lfjax_ros2 import dds_msgs as msgs
-
-# ----------------------------------------------------------------------------------------------------------
-# QoS
-
-
-@dataclasses.dataclass(frozen=True)
-class QoSProfile:
-    """The QoS settings ROS 2 sets on a topic: keep-last `depth`, reliable or best effort, volatile or
-    transient-local (a late subscriber gets the last `depth` samples)."""
-
-    depth: int = 10
-    reliable: bool = True
-    transient_local: bool = False
-
-
-qos_profile_sensor_data = QoSProfile(depth=5, reliable=False)
-SERVICE_QOS = QoSProfile(depth=10)
-TF_QOS = QoSProfile(depth=100)
-TF_STATIC_QOS = QoSProfile(depth=1, transient_local=True)
-
-
-def dds_qos(profile: QoSProfile | int) -> Qos:
-    """A ROS 2 QoS (a profile, or a depth as rclpy takes it) → Cyclone's Qos."""
-    p = QoSProfile(depth=int(profile)) if isinstance(profile, int) else profile
-    reliability = (Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)) if p.reliable
-                   else Policy.Reliability.BestEffort)
-    durability = Policy.Durability.TransientLocal if p.transient_local else Policy.Durability.Volatile
-    return Qos(reliability, durability, Policy.History.KeepLast(int(p.depth)))
-
-
-# ----------------------------------------------------------------------------------------------------------
-# Command-line arguments (`--ros-args`)
-
-_BOOLS = {"true": True, "yes": True, "on": True, "false": False, "no": False, "off": False}
-_INT = re.compile(r"[-+]?(0|[1-9][0-9]*)$")
-
-
-def parse_value(text: str) -> Any:
-    """A parameter value as ROS 2 reads `-p name:=value`: YAML bool, int, float, quoted or plain string, or a
-    flow list of those (`[4.0, 4.0]`)."""
-    s = text.strip()
-    if s.startswith("[") and s.endswith("]"):
-        inner = s[1:-1].strip()
-        return [parse_value(item) for item in _split_list(inner)] if inner else []
-    if len(s) >= 2 and s[0] == s[-1] and s[0] in "'\"":
-        return s[1:-1]
-    if s.lower() in _BOOLS:
-        return _BOOLS[s.lower()]
-    if _INT.match(s):
-        return int(s)
-    special = {".inf": math.inf, "+.inf": math.inf, "-.inf": -math.inf, ".nan": math.nan}
-    if s.lower() in special:
-        return special[s.lower()]
-    try:
-        return float(s)
-    except ValueError:
-        return s
-
-
-def _split_list(inner: str) -> list[str]:
-    """Split a flow list's items on commas outside quotes."""
-    items, quote, start = [], "", 0
-    for i, ch in enumerate(inner):
-        if quote:
-            quote = "" if ch == quote else quote
-        elif ch in "'\"":
-            quote = ch
-        elif ch == ",":
-            items.append(inner[start:i])
-            start = i + 1
-    items.append(inner[start:])
-    return [item for item in items if item.strip()]
-
-
-@dataclasses.dataclass
-class RosArgs:
-    """What `--ros-args` set: parameters, remaps (from → to), the node's namespace and name (None: the code's)."""
-
-    params: dict[str, Any] = dataclasses.field(default_factory=dict)
-    remaps: dict[str, str] = dataclasses.field(default_factory=dict)
-    namespace: str | None = None
-    node_name: str | None = None
-
-
-def parse_ros_args(argv: Sequence[str] | None) -> RosArgs:
-    """The ROS arguments in `argv` (those after `--ros-args`, up to `--`) → RosArgs. Unknown flags are refused."""
-    out, argv = RosArgs(), list(argv or [])
-    if "--ros-args" not in argv:
-        return out
-    rest = argv[argv.index("--ros-args") + 1:]
-    i = 0
-    while i < len(rest):
-        flag = rest[i]
-        if flag == "--":
-            break
-        if flag == "--ros-args":
-            i += 1
-            continue
-        if flag not in ("-p", "--param", "-r", "--remap") or i + 1 >= len(rest) or ":=" not in rest[i + 1]:
-            raise ValueError(f"--ros-args: expected '-p name:=value' or '-r from:=to', got {' '.join(rest[i:i + 2])!r}")
-        key, value = rest[i + 1].split(":=", 1)
-        if flag in ("-p", "--param"):
-            out.params[key] = parse_value(value)
-        elif key == "__ns":
-            out.namespace = value
-        elif key == "__node":
-            out.node_name = value
-        else:
-            out.remaps[key] = value
-        i += 2
-    return out
-
-
-def resolve_name(name: str, namespace: str, node_name: str, remaps: dict[str, str] | None = None) -> str:
-    """A topic or service name as ROS 2 resolves it: absolute stays, `~/x` is under the node, relative under the
-    namespace; a remap of the given or the resolved name wins."""
-    remaps = remaps or {}
-    if name in remaps:
-        name = remaps[name]
-    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
-    if name.startswith("/"):
-        full = name
-    elif name.startswith("~"):
-        full = f"{ns}/{node_name}{name[1:]}"
-    else:
-        full = f"{ns}/{name}"
-    full = re.sub("/+", "/", full)
-    return remaps.get(full, full)
-
+from lfjax_ros2.dds_args import parse_ros_args, resolve_name
+from lfjax_ros2.dds_qos import SERVICE_QOS, QoSProfile, dds_qos, qos_profile_sensor_data
+from lfjax_ros2.dds_tf import Buffer, LookupException, TransformException, TransformListener
 
 # ----------------------------------------------------------------------------------------------------------
 # Time, parameters, logging
@@ -445,107 +316,6 @@ def spin(node: Node) -> None:
 def try_shutdown() -> None:
     if _CONTEXT is not None:
         _CONTEXT.stop()
-
-
-# ----------------------------------------------------------------------------------------------------------
-# tf2_ros
-
-
-class TransformException(Exception):
-    pass
-
-
-class LookupException(TransformException):
-    pass
-
-
-def _matrix(t: Any) -> np.ndarray:
-    """A geometry_msgs/Transform → its 4×4 homogeneous matrix."""
-    q = t.rotation
-    x, y, z, w = (float(q.x), float(q.y), float(q.z), float(q.w))
-    m = np.eye(4)
-    m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                 [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                 [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-    m[:3, 3] = [float(t.translation.x), float(t.translation.y), float(t.translation.z)]
-    return m
-
-
-def _transform(m: np.ndarray) -> msgs.Transform:
-    """A 4×4 rigid matrix → geometry_msgs/Transform (Shepperd's quaternion extraction)."""
-    r = m[:3, :3]
-    tr = np.trace(r)
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
-    else:
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + r[i, i] - r[j, j] - r[k, k], 1e-12))
-        q = [0.0, 0.0, 0.0]
-        q[i] = 0.25 * s
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-        w = (r[k, j] - r[j, k]) / s
-        x, y, z = q
-    return msgs.Transform(msgs.Vector3(*map(float, m[:3, 3])), msgs.Quaternion(float(x), float(y), float(z), float(w)))
-
-
-class Buffer:
-    """tf2_ros.Buffer: the newest transform of every child frame (from `/tf`, or `/tf_static`), and lookups along
-    the tree through the frames' nearest common ancestor. The stamp of a chained lookup is the oldest stamp of
-    its non-static links (0 when every link is static)."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self.links: dict[str, tuple[Any, bool]] = {}  # child → (TransformStamped, static)
-
-    def set_transform(self, transform: Any, authority: str = "", static: bool = False) -> None:
-        self.links[str(transform.child_frame_id).lstrip("/")] = (transform, static)
-
-    def _chain(self, frame: str) -> list[str]:
-        chain = [frame]
-        while chain[-1] in self.links and len(chain) < 1000:
-            chain.append(str(self.links[chain[-1]][0].header.frame_id).lstrip("/"))
-        return chain
-
-    def _to_ancestor(self, chain: list[str], ancestor: str) -> tuple[np.ndarray, list[Any]]:
-        m, stamps = np.eye(4), []
-        for frame in chain[: chain.index(ancestor)]:
-            t, static = self.links[frame]
-            m = _matrix(t.transform) @ m
-            if not static:
-                stamps.append(t.header.stamp)
-        return m, stamps
-
-    def lookup_transform(self, target: str, source: str, time: Any = None, *args: Any, **kwargs: Any) -> Any:
-        target, source = target.lstrip("/"), source.lstrip("/")
-        up_source, up_target = self._chain(source), self._chain(target)
-        common = next((f for f in up_source if f in up_target), None)
-        if common is None:
-            known = source in self.links or any(str(t.header.frame_id).lstrip("/") == source
-                                                for t, _ in self.links.values())
-            what = "are not connected" if known else f'"{source}" does not exist'
-            raise LookupException(f'lookup {target!r} <- {source!r}: the frames {what}')
-        m_source, s_stamps = self._to_ancestor(up_source, common)
-        m_target, t_stamps = self._to_ancestor(up_target, common)
-        stamps = s_stamps + t_stamps
-        oldest = min(stamps, key=lambda s: (s.sec, s.nanosec)) if stamps else msgs.Time()
-        out = msgs.TransformStamped(msgs.Header(msgs.Time(oldest.sec, oldest.nanosec), target), source)
-        out.transform = _transform(np.linalg.inv(m_target) @ m_source)
-        return out
-
-
-class TransformListener:
-    """tf2_ros.TransformListener: fills `buffer` from `/tf` (reliable, depth 100) and `/tf_static`
-    (transient-local: the static frames published before this node started arrive too)."""
-
-    def __init__(self, buffer: Buffer, node: Node, *args: Any, **kwargs: Any) -> None:
-        def take(message: Any, static: bool) -> None:
-            for t in message.transforms:
-                buffer.set_transform(t, static=static)
-
-        node.create_subscription(msgs.TFMessage, "/tf", lambda m: take(m, False), TF_QOS)
-        node.create_subscription(msgs.TFMessage, "/tf_static", lambda m: take(m, True), TF_STATIC_QOS)
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -81,163 +81,165 @@ def load_rclpy() -> SimpleNamespace:
                            String=String, Trigger=Trigger, tf2_ros=tf2_ros)
 
 
-def base_node_class(ros: SimpleNamespace) -> type:
-    """The node shell both nodes subclass: a subclass sets `self.core` (with `gate`, `reset()`, `tick()`) and
-    its subscriptions, then calls `start()`."""
+class ControlNodeMixin:
+    """The node shell both nodes share, on any middleware's `Node` (`base_node_class`): a subclass sets `self.core`
+    (with `gate`, `reset()`, `tick()`) and its subscriptions, then calls `start()`."""
 
-    class ControlNode(ros.Node):
-        ros_namespace = ros
+    ros_namespace: SimpleNamespace  # set by base_node_class
 
-        def __init__(self, name: str, defaults: Mapping[str, Any], **kwargs: Any) -> None:
-            super().__init__(name, **kwargs)
-            self.ros = ros
-            for key, value in {**COMMON_DEFAULTS, **defaults}.items():  # dynamic typing: an empty list default
-                self.declare_parameter(key, value, ros.ParameterDescriptor(dynamic_typing=True))  # is no byte array
-            self.params = {key: self.get_parameter(key).value for key in {**COMMON_DEFAULTS, **defaults}}
-            self.report = StatusReport(float(self.params["warn_period"]))
-            self.stamped = bool(self.params["use_stamped"])
-            self.recorder = _recorder(str(self.params["record"]))
-            self.cmd_pub = self.create_publisher(ros.TwistStamped if self.stamped else ros.Twist, "cmd_vel", 10)
-            self.status_pub = self.create_publisher(ros.String, "status", ros.qos_latched)  # latched: late joiners see it
-            self.pose_pub = None
-            self.tf_buffer = self.tf_listener = None
-            if self.params["use_tf"]:
-                if ros.tf2_ros is None:
-                    self.get_logger().warning("tf2_ros is not installed: the pose comes from the odom topic")
-                else:
-                    self.tf_buffer = ros.tf2_ros.Buffer()
-                    self.tf_listener = ros.tf2_ros.TransformListener(self.tf_buffer, self)
-            self.last_decision: Decision | None = None
-            self.last_status: str | None = None
-            self.last_tick = -math.inf
-
-        def start(self) -> None:
-            """Subscribe `enable` and `estop`, offer `reset`, start the control timer (after the subclass built
-            `core`)."""
-            self.subscribe(self.ros.Bool, "enable", self.on_enable, 10)
-            self.subscribe(self.ros.Bool, "estop", self.on_estop, 10)
-            self.create_service(self.ros.Trigger, "reset", self.on_reset)
-            self.timer = self.create_timer(CONTROL_PERIOD, self.on_timer)
-            self.get_logger().info(f"started on {self.ros.middleware}, " + (
-                "enabled" if self.core.gate.enabled else "disabled: publish std_msgs/Bool true on 'enable' to drive"))
-
-        def subscribe(self, msg_type: type, topic: str, handler: Callable[[Any, float], Any], qos: Any) -> Any:
-            """A subscription whose messages go to `handler(msg, now)`, recorded first when `record` is set."""
-            name = self.topic_name(topic) if self.recorder is not None else topic
-
-            def callback(msg: Any) -> None:
-                now = self.now()
-                if self.recorder is not None:
-                    self.recorder.write_message(name, msg, int(now * 1e9))
-                handler(msg, now)
-
-            return self.create_subscription(msg_type, topic, callback, qos)
-
-        def send(self, publisher: Any, msg: Any) -> None:
-            """Publish, recording the message when `record` is set."""
-            if self.recorder is not None:
-                self.recorder.write_message(self.topic_name(str(getattr(publisher, "topic_name", ""))), msg,
-                                            int(self.now() * 1e9))
-            publisher.publish(msg)
-
-        def topic_name(self, topic: str) -> str:
-            """The fully resolved name of a topic (rclpy's or the DDS layer's resolution; as given otherwise)."""
-            for attr in ("resolve_topic_name", "resolve"):
-                if hasattr(self, attr):
-                    return getattr(self, attr)(topic)
-            return topic
-
-        def now(self) -> float:
-            return self.get_clock().now().nanoseconds * 1e-9
-
-        def sensor_qos(self) -> Any:
-            """Best effort, as LiDAR and most odometry drivers publish (also matches reliable publishers)."""
-            return self.ros.qos_profile_sensor_data
-
-        def lookup(self, target: str, source: str) -> Sample | None:
-            """The newest TF pose of frame `source` in `target`, or None (no TF, or no such transform)."""
-            if self.tf_buffer is None:
-                return None
-            try:
-                t = self.tf_buffer.lookup_transform(target, source, self.ros.Time())
-            except self.ros.tf2_ros.TransformException:
-                return None
-            return Sample(pose_of_transform(t.transform), stamp_to_sec(t.header.stamp), str(t.header.frame_id))
-
-        def own_tf(self) -> Sample | None:
-            return self.lookup(str(self.params["odom_frame"]), str(self.params["base_frame"]))
-
-        def on_enable(self, msg: Any, now: float | None = None) -> None:
-            gate = self.core.gate
-            if bool(msg.data) and gate.estopped:
-                self.get_logger().warning("enable refused: the e-stop is latched until reset")
-            elif gate.set_enabled(bool(msg.data)):
-                self.get_logger().info("enabled" if msg.data else "disabled")
-                if not msg.data:
-                    self.publish_command(0.0, 0.0)  # at once, not at the next tick
-
-        def on_estop(self, msg: Any, now: float | None = None) -> None:
-            """`estop` true: stop at once and stay stopped (disabled) until `reset`; false does not release it."""
-            if bool(msg.data) and self.core.gate.emergency_stop():
-                self.publish_command(0.0, 0.0)
-                self.get_logger().warning("e-stop: stopped, latched until reset (then enable again)")
-
-        def on_reset(self, request: Any, response: Any) -> Any:
-            self.core.reset()
-            self.publish_command(0.0, 0.0)
-            response.success = True
-            response.message = "reset: " + self.core.reset_summary()
-            self.get_logger().info(response.message)
-            return response
-
-        def on_timer(self) -> None:
-            """The 10 Hz timer: a control tick, except while scans trigger them (`tick_on: scan`) and keep coming."""
-            if self.params.get("tick_on") == "scan" and self.now() - self.last_tick < 1.5 * CONTROL_PERIOD:
-                return
-            self.on_tick()
-
-        def on_tick(self) -> None:
-            now = self.now()
-            self.last_tick = now
-            try:
-                decision = self.core.tick(now, self.own_tf(), self.lookup)
-            except Exception as err:  # never leave the last command standing
-                decision = self.core.gate.stop(f"stopped: {type(err).__name__}: {err}", warn=True)
-            self.last_decision = decision
-            self.publish_command(decision.v, decision.omega)
-            if decision.status != self.last_status:
-                self.last_status = decision.status
-                status = self.ros.String()
-                status.data = decision.status
-                self.send(self.status_pub, status)
-            pose = getattr(self.core, "pose", None)
-            if self.pose_pub is not None and pose is not None:
-                msg = self.ros.PoseStamped()
-                msg.header.stamp = _stamp_msg(msg.header.stamp, pose.stamp)
-                msg.header.frame_id = pose.frame_id or str(self.params["odom_frame"])
-                fill_pose(msg.pose, pose.value)
-                self.send(self.pose_pub, msg)
-            line = self.report(decision, now)
-            if line is not None:
-                level, text = line
-                (self.get_logger().warning if level == "warn" else self.get_logger().info)(text)
-
-        def publish_command(self, v: float, omega: float) -> None:
-            if self.stamped:
-                msg = self.ros.TwistStamped()
-                msg.header.stamp = self.get_clock().now().to_msg()
-                msg.header.frame_id = str(self.params["base_frame"])
-                fill_twist(msg.twist, v, omega)
+    def __init__(self, name: str, defaults: Mapping[str, Any], **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self.ros = self.ros_namespace
+        for key, value in {**COMMON_DEFAULTS, **defaults}.items():  # dynamic typing: an empty list default
+            self.declare_parameter(key, value, self.ros.ParameterDescriptor(dynamic_typing=True))  # is no byte array
+        self.params = {key: self.get_parameter(key).value for key in {**COMMON_DEFAULTS, **defaults}}
+        self.report = StatusReport(float(self.params["warn_period"]))
+        self.stamped = bool(self.params["use_stamped"])
+        self.recorder = _recorder(str(self.params["record"]))
+        self.cmd_pub = self.create_publisher(self.ros.TwistStamped if self.stamped else self.ros.Twist, "cmd_vel", 10)
+        self.status_pub = self.create_publisher(self.ros.String, "status", self.ros.qos_latched)  # latched: late joiners see it
+        self.pose_pub = None
+        self.tf_buffer = self.tf_listener = None
+        if self.params["use_tf"]:
+            if self.ros.tf2_ros is None:
+                self.get_logger().warning("tf2_ros is not installed: the pose comes from the odom topic")
             else:
-                msg = fill_twist(self.ros.Twist(), v, omega)
-            self.send(self.cmd_pub, msg)
+                self.tf_buffer = self.ros.tf2_ros.Buffer()
+                self.tf_listener = self.ros.tf2_ros.TransformListener(self.tf_buffer, self)
+        self.last_decision: Decision | None = None
+        self.last_status: str | None = None
+        self.last_tick = -math.inf
 
-        def destroy_node(self) -> None:
+    def start(self) -> None:
+        """Subscribe `enable` and `estop`, offer `reset`, start the control timer (after the subclass built
+        `core`)."""
+        self.subscribe(self.ros.Bool, "enable", self.on_enable, 10)
+        self.subscribe(self.ros.Bool, "estop", self.on_estop, 10)
+        self.create_service(self.ros.Trigger, "reset", self.on_reset)
+        self.timer = self.create_timer(CONTROL_PERIOD, self.on_timer)
+        self.get_logger().info(f"started on {self.ros.middleware}, " + (
+            "enabled" if self.core.gate.enabled else "disabled: publish std_msgs/Bool true on 'enable' to drive"))
+
+    def subscribe(self, msg_type: type, topic: str, handler: Callable[[Any, float], Any], qos: Any) -> Any:
+        """A subscription whose messages go to `handler(msg, now)`, recorded first when `record` is set."""
+        name = self.topic_name(topic) if self.recorder is not None else topic
+
+        def callback(msg: Any) -> None:
+            now = self.now()
             if self.recorder is not None:
-                self.recorder.close()
-            super().destroy_node()
+                self.recorder.write_message(name, msg, int(now * 1e9))
+            handler(msg, now)
 
-    return ControlNode
+        return self.create_subscription(msg_type, topic, callback, qos)
+
+    def send(self, publisher: Any, msg: Any) -> None:
+        """Publish, recording the message when `record` is set."""
+        if self.recorder is not None:
+            self.recorder.write_message(self.topic_name(str(getattr(publisher, "topic_name", ""))), msg,
+                                        int(self.now() * 1e9))
+        publisher.publish(msg)
+
+    def topic_name(self, topic: str) -> str:
+        """The fully resolved name of a topic (rclpy's or the DDS layer's resolution; as given otherwise)."""
+        for attr in ("resolve_topic_name", "resolve"):
+            if hasattr(self, attr):
+                return getattr(self, attr)(topic)
+        return topic
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def sensor_qos(self) -> Any:
+        """Best effort, as LiDAR and most odometry drivers publish (also matches reliable publishers)."""
+        return self.ros.qos_profile_sensor_data
+
+    def lookup(self, target: str, source: str) -> Sample | None:
+        """The newest TF pose of frame `source` in `target`, or None (no TF, or no such transform)."""
+        if self.tf_buffer is None:
+            return None
+        try:
+            t = self.tf_buffer.lookup_transform(target, source, self.ros.Time())
+        except self.ros.tf2_ros.TransformException:
+            return None
+        return Sample(pose_of_transform(t.transform), stamp_to_sec(t.header.stamp), str(t.header.frame_id))
+
+    def own_tf(self) -> Sample | None:
+        return self.lookup(str(self.params["odom_frame"]), str(self.params["base_frame"]))
+
+    def on_enable(self, msg: Any, now: float | None = None) -> None:
+        gate = self.core.gate
+        if bool(msg.data) and gate.estopped:
+            self.get_logger().warning("enable refused: the e-stop is latched until reset")
+        elif gate.set_enabled(bool(msg.data)):
+            self.get_logger().info("enabled" if msg.data else "disabled")
+            if not msg.data:
+                self.publish_command(0.0, 0.0)  # at once, not at the next tick
+
+    def on_estop(self, msg: Any, now: float | None = None) -> None:
+        """`estop` true: stop at once and stay stopped (disabled) until `reset`; false does not release it."""
+        if bool(msg.data) and self.core.gate.emergency_stop():
+            self.publish_command(0.0, 0.0)
+            self.get_logger().warning("e-stop: stopped, latched until reset (then enable again)")
+
+    def on_reset(self, request: Any, response: Any) -> Any:
+        self.core.reset()
+        self.publish_command(0.0, 0.0)
+        response.success = True
+        response.message = "reset: " + self.core.reset_summary()
+        self.get_logger().info(response.message)
+        return response
+
+    def on_timer(self) -> None:
+        """The 10 Hz timer: a control tick, except while scans trigger them (`tick_on: scan`) and keep coming."""
+        if self.params.get("tick_on") == "scan" and self.now() - self.last_tick < 1.5 * CONTROL_PERIOD:
+            return
+        self.on_tick()
+
+    def on_tick(self) -> None:
+        now = self.now()
+        self.last_tick = now
+        try:
+            decision = self.core.tick(now, self.own_tf(), self.lookup)
+        except Exception as err:  # never leave the last command standing
+            decision = self.core.gate.stop(f"stopped: {type(err).__name__}: {err}", warn=True)
+        self.last_decision = decision
+        self.publish_command(decision.v, decision.omega)
+        if decision.status != self.last_status:
+            self.last_status = decision.status
+            status = self.ros.String()
+            status.data = decision.status
+            self.send(self.status_pub, status)
+        pose = getattr(self.core, "pose", None)
+        if self.pose_pub is not None and pose is not None:
+            msg = self.ros.PoseStamped()
+            msg.header.stamp = _stamp_msg(msg.header.stamp, pose.stamp)
+            msg.header.frame_id = pose.frame_id or str(self.params["odom_frame"])
+            fill_pose(msg.pose, pose.value)
+            self.send(self.pose_pub, msg)
+        line = self.report(decision, now)
+        if line is not None:
+            level, text = line
+            (self.get_logger().warning if level == "warn" else self.get_logger().info)(text)
+
+    def publish_command(self, v: float, omega: float) -> None:
+        if self.stamped:
+            msg = self.ros.TwistStamped()
+            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.frame_id = str(self.params["base_frame"])
+            fill_twist(msg.twist, v, omega)
+        else:
+            msg = fill_twist(self.ros.Twist(), v, omega)
+        self.send(self.cmd_pub, msg)
+
+    def destroy_node(self) -> None:
+        if self.recorder is not None:
+            self.recorder.close()
+        super().destroy_node()
+
+
+def base_node_class(ros: SimpleNamespace) -> type:
+    """The node shell both nodes subclass, on `ros.Node` (rclpy's, the DDS layer's or the stand-in's)."""
+    return type("ControlNode", (ControlNodeMixin, ros.Node), {"ros_namespace": ros})
 
 
 def _recorder(path: str) -> Any:

@@ -1,8 +1,7 @@
-"""A stand-in rclpy for running the nodes without ROS: the message, service, QoS, node, clock, timer,
-parameter and tf2_ros pieces the package uses, as plain Python, to be put in `sys.modules` under the ROS
-names. `tests/test_ros2.py` and the nodes' fuzz (`tests/support/fuzz_nodes*.py`, run by `scripts/fuzz_nodes.py`)
-build the real node classes on them and drive them by hand: call a subscription's callback with a message, a
-timer's callback for a control tick, a service's callback for a request, and read back what was published.
+"""A stand-in rclpy: the message, service, QoS, node, clock, timer, parameter and tf2_ros pieces the nodes use, as
+plain Python under the ROS names in `sys.modules`. `tests/test_ros2.py` and the nodes' fuzz (`tests/support/`) build
+the real node classes on them and drive them by hand: a subscription's callback with a message, a timer's for a
+control tick, a service's for a request; then read back what was published.
 
     from lfjax_ros2 import standin
 
