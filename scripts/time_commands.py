@@ -7,8 +7,8 @@ the install into a fresh venv, the test suite, `--print-config`, one evaluation.
 `install` makes a new venv in a temporary folder and runs the README's install command there
 (`pip install -c constraints.txt -e ".[dev]"`, wheels from the machine's package index or cache);
 `tests` runs the README's test command (`python -m pytest -q`, with `--durations=30` for the report of the
-slowest 30, which adds no work) in this checkout, from a cold JAX compile cache unless `--warm-cache`; the row it
-replaces is kept as `tests_before`.
+slowest 30, which adds no work) in this checkout, from a cold JAX compile cache unless `--warm-cache`; the first
+row it replaced stays as `tests_before`, the baseline (delete it to start a new one).
 """
 
 from __future__ import annotations
@@ -85,8 +85,8 @@ def main(argv: list[str] | None = None) -> int:
                "print-config": time_print_config, "evaluate": time_evaluate}[what]()
         row = {"timed_command": row.pop("command"), **row}
         row.update(stamp(command_line("python scripts/time_commands.py", argv)), date=time.strftime("%Y-%m-%d %H:%M"))
-        if what == "tests" and "tests" in data["timings"]:
-            data["timings"]["tests_before"] = data["timings"]["tests"]
+        if what == "tests" and "tests" in data["timings"]:  # the baseline a speed-up is measured against
+            data["timings"].setdefault("tests_before", data["timings"]["tests"])
         data["timings"][what] = row
         print(f"{what}: {row['wall_s']} s (rc {row['returncode']})")
     data.update(stamp(command_line("python scripts/time_commands.py", argv)))
