@@ -31,7 +31,7 @@ for path in (ROOT / "runtime", ROOT / "runtime" / "ros2"):
 pytest.importorskip("cyclonedds")
 rosbags_typesys = pytest.importorskip("rosbags.typesys")
 
-from lfjax_ros2 import dds, dds_args, dds_msgs, dds_tf  # noqa: E402
+from lfjax_ros2 import dds_args, dds_msgs, dds_tf  # noqa: E402
 from lfjax_ros2.core import fill_pose, pose_of_transform  # noqa: E402
 from lfjax_ros2.probe import Probe, launch  # noqa: E402
 

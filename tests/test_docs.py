@@ -110,6 +110,15 @@ def test_every_rendered_number_is_what_its_file_says(tmp_path):
         blocks.render_text("<!--v:nowhere.nothing-->1<!--/v-->", BLOCKS, VALUES)
 
 
+def test_a_rendered_value_is_named_by_its_file():
+    """Every value's name starts with the key of a result file that exists; every block names files that do."""
+    from lfjax.tools.doc_numbers import BLOCKS, FILES, VALUES
+
+    assert all((ROOT / path).exists() for path in FILES.values())
+    assert [name for name in VALUES if name.split(".")[0] not in FILES] == []
+    assert all((ROOT / path).is_file() for b in BLOCKS.values() for path in b.files)
+
+
 def test_home_page_carries_the_readme_front():
     """docs/index.md shows what the README's front shows: the set-up commands verbatim, each one line (the site wraps
     the long one with CSS, so its copy button still gives a line that pastes into a shell), the headline block and

@@ -24,6 +24,8 @@ FILES = {
     "platoon8_target": "results/platoon/platoon8_target.json",
     "platoon8_blackout": "results/platoon/platoon8_blackout.json",
     "bench_env": "results/bench_env.json",
+    "sim2sim": "results/sim2sim",  # a folder: one file per policy and robot class
+    "pqn_dynamics_solve": "results/pqn_dynamics_solve.json",
     "bench_train": "results/bench_train.json",
 }
 
@@ -142,7 +144,17 @@ def _platoon(key: str, geometry: str) -> str:
     return span([r["success_rate"] for r in f(key)["rows"] if r["geometry"] == geometry])
 
 
+def _physical(name: str) -> float:
+    """The MuJoCo proving ground's success rate of one `results/sim2sim/<name>.json`."""
+    return load(f"{FILES['sim2sim']}/{name}.json")["summary"]["success"]["rate"]
+
+
 RESULTS = {
+    "sim2sim.headline_sluggish": lambda: " and ".join(f"{pct(_physical(f'{p}_seed0_sluggish'))}%"
+                                                      for p in ("pqn", "robust_lr_val")),
+    "sim2sim.dynamics_sluggish": lambda: span([_physical(f"pqn_dynamics_seed{k}_sluggish") for k in range(3)]),
+    "sim2sim.dynamics_path": lambda: span([_physical(f"pqn_dynamics_seed{k}_sluggish_path") for k in range(3)]),
+    "pqn_dynamics_solve.solved": lambda: _solved("pqn_dynamics_solve"),
     "table2.dqn_fixes_hard": lambda: span([_hard(v) for v in ("no_per", "full_beta1", "full_lr_quarter")]),
     "headline_seeds.hard_iqm": lambda: f"{pct(_summary('hard')['iqm'])}%",
     "headline_seeds.fresh_iqm": lambda: (f"{pct(_summary('generalization')['iqm'])}% "
