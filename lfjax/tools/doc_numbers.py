@@ -112,6 +112,11 @@ def _legs(run: str) -> list[dict]:
 TIMES = {
     "command_times.install_s": lambda: seconds(_timing("install")["wall_s"]),
     "command_times.tests_min": lambda: f"{_timing('tests')['minutes']} min",
+    "command_times.tests_commit": lambda: f"`{_timing('tests')['git_commit'][:7]}`",
+    "command_times.tests_summary": lambda: _timing("tests")["summary"].split(" in ")[0],
+    "command_times.tests_before": lambda: (f"{_timing('tests_before')['minutes']} min at "
+                                           f"`{_timing('tests_before')['git_commit'][:7]}`"),
+    "command_times.install_commit": lambda: f"`{_timing('install')['git_commit'][:7]}`",
     "command_times.evaluate_s": lambda: seconds(_timing("evaluate")["wall_s"]),
     "command_times.print_config_s": lambda: f"{_timing('print-config')['wall_s']:.1f} s",
     "run_times.pqn_snapshots_min": lambda: f"{_legs('runs/pqn_snapshots')[0]['minutes']} min",
