@@ -1,6 +1,7 @@
 #!/usr/bin/env python
-"""Render every number the README and the docs read from result files (`lfjax.tools.blocks`): the headline block,
-and each `<!--v:name-->…<!--/v-->` value. Run it after regenerating a result file.
+"""Render every number the README and the docs read from result files (`lfjax.tools.blocks`): each
+`<!-- rendered:name -->` block (the headline, the pages' tables) and each `<!--v:name-->…<!--/v-->` value. Run it
+after regenerating a result file.
 
     python scripts/render_blocks.py            # list what the files say differently (exit 1 if anything)
     python scripts/render_blocks.py --write    # rewrite README.md and docs/*.md, and draw the headline figure

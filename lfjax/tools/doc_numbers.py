@@ -1,7 +1,9 @@
 """The numbers the README and the docs state, each read from its result file (`lfjax.tools.blocks` renders them).
 
 A value's name is `<file key>.<what>`, the key one of `FILES`; a value over two files (the 20 seeds of a solve
-benchmark that ran in two legs) is named by the first.
+benchmark that ran in two legs) is named by the first. This module holds the README's and docs/performance.md's
+numbers and merges the pages' own modules (`PAGES`: `doc_platoons`, `doc_deploying`, …, each with its FILES,
+VALUES and BLOCKS) into one FILES, VALUES and BLOCKS.
 """
 
 from __future__ import annotations
@@ -9,8 +11,20 @@ from __future__ import annotations
 import statistics
 from collections.abc import Callable
 
-from lfjax.tools import headline
+from lfjax.tools import (
+    doc_deploying,
+    doc_dynamics,
+    doc_evaluation,
+    doc_findings,
+    doc_platoon8,
+    doc_platoons,
+    doc_pqn,
+    doc_pqn_rows,
+    doc_table2,
+    headline,
+)
 from lfjax.tools.blocks import Block, load
+from lfjax.tools.doc_format import joined, pct, reader, seconds, span
 
 FILES = {
     "pqn_solve": "results/pqn_solve.json",
@@ -21,8 +35,6 @@ FILES = {
     "run_times": "results/run_times.json",
     "table2": "results/table2.json",
     "headline_seeds": "results/headline_seeds.json",
-    "platoon8_target": "results/platoon/platoon8_target.json",
-    "platoon8_blackout": "results/platoon/platoon8_blackout.json",
     "bench_env": "results/bench_env.json",
     "sim2sim": "results/sim2sim",  # a folder: one file per policy and robot class
     "pqn_dynamics_solve": "results/pqn_dynamics_solve.json",
@@ -30,23 +42,9 @@ FILES = {
 }
 
 
-def f(key: str) -> dict:
-    return load(FILES[key])
-
-
-def pct(x: float) -> str:
-    """A rate as a percentage with one decimal; exactly 100% and 0% as `100` and `0`."""
-    return {1: "100", 0: "0"}.get(x, f"{100 * x:.1f}")
-
-
-def span(xs: list[float], unit: str = "%", fmt: Callable[[float], str] = pct) -> str:
-    """`lo–hi` of a list (one number when they agree), then the unit."""
-    lo, hi = fmt(min(xs)), fmt(max(xs))
-    return f"{lo}{unit}" if lo == hi else f"{lo}–{hi}{unit}"
-
-
-def seconds(x: float) -> str:
-    return f"{x:.0f} s"
+f = reader(FILES)
+PAGES = (doc_platoons, doc_platoon8, doc_deploying, doc_dynamics, doc_table2, doc_evaluation, doc_findings, doc_pqn,
+         doc_pqn_rows)  # the modules of the pages' own numbers, merged below
 
 
 def cpu(key: str) -> str:
@@ -77,10 +75,6 @@ def _both(key: str, seed: str) -> str:
     return f"{pct(r['hard']['success_rate'])}% / {pct(r['generalization']['success_rate'])}%"
 
 
-def _and(xs: list[str]) -> str:
-    return xs[0] if len(xs) == 1 else ", ".join(xs[:-1]) + " and " + xs[-1]
-
-
 SOLVE = {
     "pqn_solve.solved": lambda: _solved("pqn_solve"),
     "pqn_solve.median_s": lambda: _median_s("pqn_solve"),
@@ -88,7 +82,10 @@ SOLVE = {
     "pqn_solve.range_s": lambda: span([r["time_to_solve_s"] for r in _seeds("pqn_solve").values()], " s", "{:.0f}".format),
     "pqn_solve.eval_s": lambda: span([r["eval_s"] for r in _seeds("pqn_solve").values()], " s", "{:g}".format),
     "pqn_solve.seeds": lambda: "..".join(k.removeprefix("seed") for k in (list(_seeds("pqn_solve"))[i] for i in (0, -1))),
-    "pqn_solve.unsolved": lambda: _and(_unsolved("pqn_solve")),
+    "pqn_solve.unsolved": lambda: joined(_unsolved("pqn_solve")),
+    "pqn_solve.max_s": lambda: seconds(max(r["time_to_solve_s"] for r in _seeds("pqn_solve").values())),
+    "pqn_solve.unsolved_fresh_and": lambda: joined([f"{pct(_seeds('pqn_solve')['seed' + s]['generalization']['success_rate'])}%"
+                                                    for s in _unsolved("pqn_solve")]),
     "pqn_solve.unsolved_fresh": lambda: ", ".join(f"{pct(_seeds('pqn_solve')['seed' + s]['generalization']['success_rate'])}%"
                                                   for s in _unsolved("pqn_solve")),
     "pqn_solve.seed15": lambda: _both("pqn_solve", "seed15"),
@@ -123,6 +120,7 @@ TIMES = {
     "run_times.quick_min": lambda: f"{_legs('quick')[0]['minutes']} min",
     "run_times.full_legs_min": lambda: span([leg["minutes_per_seed"] for leg in _legs("runs/full_snapshots")], " min",
                                             "{:.0f}".format),
+    "run_times.pqn_platoon_long_min": lambda: f"{_legs('runs/pqn_platoon_long')[0]['minutes']} min",
     "run_times.full_h": lambda: f"{_legs('runs/full')[0]['minutes'] / 60:.0f} h",
     "table2.wall_s": lambda: seconds(f("table2")["wall_s"]),
     "table2.evaluated": lambda: str(f("table2")["evaluated_this_call"]),
@@ -145,10 +143,6 @@ def _poi_ci() -> list[float]:
     return f("headline_seeds")["probability_of_improvement_ci95"]
 
 
-def _platoon(key: str, geometry: str) -> str:
-    return span([r["success_rate"] for r in f(key)["rows"] if r["geometry"] == geometry])
-
-
 def _physical(name: str) -> float:
     """The MuJoCo proving ground's success rate of one `results/sim2sim/<name>.json`."""
     return load(f"{FILES['sim2sim']}/{name}.json")["summary"]["success"]["rate"]
@@ -169,10 +163,6 @@ RESULTS = {
     "headline_seeds.lowest": lambda: f"{pct(min(_summary(g)['min'] for g in ('hard', 'generalization')))}%",
     "headline_seeds.improvement": lambda: f"{float(f('headline_seeds')['probability_of_improvement']):.2f} "
                                           f"[{', '.join(f'{x:.2f}' for x in _poi_ci())}]",
-    "platoon8_target.hard": lambda: _platoon("platoon8_target", "hard"),
-    "platoon8_target.fresh": lambda: _platoon("platoon8_target", "generalization"),
-    "platoon8_target.seeds": lambda: str(len({r["policy"] for r in f("platoon8_target")["rows"]})),
-    "platoon8_blackout.hard": lambda: _platoon("platoon8_blackout", "hard"),
 }
 
 # -- docs/performance.md: the benchmarks (scripts/bench_env.py, scripts/bench_train.py) -----------------------------
@@ -258,35 +248,10 @@ BENCH = {
 }
 
 
-# -- docs/pqn.md: the paper's ablations under PQN, from Table 2's evaluation -------------------------------------
-PQN_ABLATIONS = (("pqn_budget", "– (the recipe the rows change: trained to its budget, the last step kept)"),
-                 ("pqn_no_stacking", "one frame instead of three (the paper's No Stacking)"),
-                 ("pqn_uniform_actions", "the uniform 5 × 8 table (No Golden Ratio)"),
-                 ("pqn_plain_head", "a plain Q head (No Dueling)"),
-                 ("pqn_no_layernorm", "no LayerNorm in the torso"),
-                 ("pqn_curriculum", "the paper's curriculum, boundaries at 3.5k / 10.5k episodes (25% / 75% of ≈ 14k)"))
-
-
-def _per_seed(variant: str, g: str) -> str:
-    """The mean in bold, then each seed's rate (five or fewer) or their range (more)."""
-    d = f("table2")["variants"][variant]
-    rates = [s[g]["success_rate"] for s in d["per_seed"].values()]
-    if min(rates) == 1:
-        return "**100%** on every seed"
-    each = " / ".join(pct(r) for r in rates) if len(rates) <= 5 else f"{span(rates, '')}, {len(rates)} seeds"
-    return f"**{pct(d['aggregate'][g]['success_rate'])}%** ({each})"
-
-
-def pqn_ablations() -> str:
-    """docs/pqn.md's table of the paper's ablations under PQN."""
-    rows = ["| row | change | Hard (per seed) | fresh geometries (per seed) | Easy / Medium |", "|---|---|---|---|---|"]
-    for v, change in PQN_ABLATIONS:
-        agg = f("table2")["variants"][v]["aggregate"]
-        rows.append(f"| `{v}` | {change} | {_per_seed(v, 'hard')} | {_per_seed(v, 'generalization')} | "
-                    f"{pct(agg['easy']['success_rate'])} / {pct(agg['medium']['success_rate'])}% |")
-    return "\n".join(rows)
-
-
 VALUES: dict[str, Callable[[], str]] = {**SOLVE, **TIMES, **RESULTS, **BENCH}
-BLOCKS = {"headline": Block((FILES["table2"], FILES["pqn_solve"]), headline.render),
-          "pqn_ablations": Block((FILES["table2"],), pqn_ablations)}
+BLOCKS = {"headline": Block((FILES["table2"], FILES["pqn_solve"]), headline.render)}
+for _page in PAGES:  # each page module's files, values and blocks; a name in two of them is an error
+    for _ours, _theirs in ((FILES, _page.FILES), (VALUES, _page.VALUES), (BLOCKS, _page.BLOCKS)):
+        if _ours.keys() & _theirs.keys():
+            raise ValueError(f"{_page.__name__} repeats {sorted(_ours.keys() & _theirs.keys())}")
+        _ours.update(_theirs)
