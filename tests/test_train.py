@@ -143,13 +143,19 @@ def test_sigterm_then_sigkill_then_resume_match_uninterrupted_run(tmp_path, smok
 def test_non_finite_loss_stops_and_keeps_last_checkpoint(tmp_path, smoke, monkeypatch):
     import lfjax.experiment as ex
 
-    class Exploding(DQNLearner):
-        def chunk(self, c):
-            c, m = super().chunk(c)
-            m["loss"] = jnp.where(m["episodes"] >= 6, jnp.nan, m["loss"])
-            return c, m
+    programs = ex._programs
 
-    monkeypatch.setattr(ex, "make_learner", Exploding)
+    def exploding(*args):
+        """The compiled smoke programs (shared with the other one-seed runs here), their loss NaN from 6 episodes."""
+        learner, sharding, init, chunk_fn = programs(*args)
+
+        def chunk(c):
+            c, m = chunk_fn(c)
+            return c, {**m, "loss": jnp.where(m["episodes"] >= 6, jnp.nan, m["loss"])}
+
+        return learner, sharding, init, chunk
+
+    monkeypatch.setattr(ex, "_programs", exploding)
     out = tmp_path / "boom"
     with pytest.raises(TrainingDiverged, match=r"chunk \d+") as err:
         run_experiment(smoke, [0], out, progress=False)
@@ -195,11 +201,12 @@ def test_cli_rejects_bad_input_with_clear_errors(tmp_path):
 
 
 def test_seed_axis_is_sharded_over_two_devices(tmp_path):
+    # the program of tests/test_distributed.py's one-process run (two seeds, two host devices): compiled once
     code = f"""
 import jax, json
 from lfjax.config import load_config
 from lfjax.experiment import run_experiment, params_hash
-cfg = load_config({str(SMOKE)!r})
+cfg = load_config("pqn_smoke", {{"pqn": {{"total_env_steps": 65536}}, "run": {{"chunk_steps": 32}}}})
 res = run_experiment(cfg, [0, 1], {str(tmp_path / 'mesh')!r}, progress=False, max_chunks=2)
 leaf = jax.tree_util.tree_leaves(res.carry.train.params)[0]
 print(json.dumps({{"devices": len(jax.devices()), "shards": len(leaf.sharding.device_set)}}))
