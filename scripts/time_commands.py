@@ -7,8 +7,9 @@ the install into a fresh venv, the test suite, `--print-config`, one evaluation.
 `install` makes a new venv in a temporary folder and runs the README's install command there
 (`pip install -c constraints.txt -e ".[dev]"`, wheels from the machine's package index or cache);
 `tests` runs the README's test command (`python -m pytest -q`, with `--durations=30` for the report of the
-slowest 30, which adds no work) in this checkout, from a cold JAX compile cache unless `--warm-cache`; the first
-row it replaced stays as `tests_before`, the baseline (delete it to start a new one).
+slowest 30, which adds no work) in this checkout, from a cold JAX compile cache unless `--warm-cache`, and sums
+every process's XLA compiles (`tests/support/compile_log`: where the suite's time goes); the first row it replaced
+stays as `tests_before`, the baseline (delete it to start a new one).
 """
 
 from __future__ import annotations
@@ -48,15 +49,24 @@ def time_install() -> dict:
 
 
 def time_tests(warm: bool) -> dict:
+    sys.path.insert(0, str(ROOT / "tests" / "support"))
+    from compile_profile import summary
+
     env = dict(os.environ)
     with tempfile.TemporaryDirectory(prefix="lfjax_jax_cache_") as d:
         if not warm:
             env["JAX_COMPILATION_CACHE_DIR"] = d  # a cold cache, as on a fresh clone
+        log = Path(d) / "compiles.jsonl"  # every process's compile stages (tests/support/compile_log)
+        env["LFJAX_COMPILE_LOG"] = str(log)
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "tests" / "support" / "compile_log"),
+                                                          env.get("PYTHONPATH")]))
         wall, rc, out = _timed(TESTS + " --durations=30", env, keep=200_000)
+        compiles = summary(log)
     return {"command": TESTS, "wall_s": round(wall, 1), "minutes": round(wall / 60, 1), "returncode": rc,
             "jax_cache": "warm" if warm else "cold", "summary": out.strip().splitlines()[-1] if out.strip() else "",
             "failed": [ln for ln in out.splitlines() if ln.startswith(("FAILED", "ERROR"))],
-            "slowest": [{"s": float(t), "phase": ph, "test": name} for t, ph, name in SLOWEST.findall(out)]}
+            "slowest": [{"s": float(t), "phase": ph, "test": name} for t, ph, name in SLOWEST.findall(out)],
+            "compiles": compiles}
 
 
 def time_print_config() -> dict:
