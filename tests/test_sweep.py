@@ -57,11 +57,10 @@ def test_sweep_on_local_ray_with_two_workers(tmp_path):
     from lfjax.experiment import run_experiment
     from lfjax.overrides import parse_overrides
 
-    direct = _lfjax("train", "--config", "pqn_smoke", *TINY, "--seed", "1", "--out", str(tmp_path / "direct"),
-                    "--eval-episodes", "0", "--no-progress", cwd=tmp_path)
-    assert direct.returncode == 0, direct.stderr[-3000:]
-    # seed 0's task was preempted after its first chunk: its run record and checkpoint are there, no summary
+    # seed 1 trained plainly (what `lfjax train --seed 1` runs: tests/test_train.py holds the CLI to it), in process
     config = load_config("pqn_smoke", parse_overrides([TINY[1], TINY[3]]))
+    assert run_experiment(config, [1], tmp_path / "direct", progress=False).status == "finished"
+    # seed 0's task was preempted after its first chunk: its run record and checkpoint are there, no summary
     interrupted = tmp_path / "sweep" / "pqn_smoke" / "seeds0"
     assert run_experiment(config, [0], interrupted, progress=False, max_chunks=1).status == "interrupted"
     args = ["sweep", "--config", "pqn_smoke", *TINY, "--seed", "0..1", "--workers", "2", "--out", str(tmp_path / "sweep"),
