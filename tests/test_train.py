@@ -188,15 +188,18 @@ def test_bad_runs_are_refused_before_anything_is_written(tmp_path, smoke):
         run_experiment(smoke, [0], out, resume=True, progress=False)
 
 
-def test_cli_rejects_bad_input_with_clear_errors(tmp_path):
-    for args, needle in [
-        (["--seed", "4..0"], "--seed"),
+def test_cli_rejects_bad_input_with_clear_errors(tmp_path, capsys):
+    from lfjax.cli import train
+
+    res = _run(["--seed", "4..0", "--out", str(tmp_path / "x")])  # the script's door, as a user runs it
+    assert res.returncode == 2 and "--seed" in res.stderr, res.stderr[-500:]
+    for args, needle in [  # the same function behind it, in this process
         (["--seed", "0,0"], "twice"),
         (["--episodes", "0"], "--episodes"),
         (["--config", str(ROOT / "configs" / "nope.yaml")], "does not exist"),
     ]:
-        res = _run([*args, "--out", str(tmp_path / "x")])
-        assert res.returncode == 2 and needle in res.stderr, (args, res.stderr[-500:])
+        assert train([*args, "--out", str(tmp_path / "x"), "--no-progress"], prog="scripts/run.py") == 2, args
+        assert needle in capsys.readouterr().err, args
         assert not (tmp_path / "x").exists()
 
 
