@@ -1,6 +1,10 @@
 """The reproduction scripts run end to end on a tiny trained run."""
 
+import contextlib
+import io
 import json
+import os
+import runpy
 import shutil
 import subprocess
 import sys
@@ -37,13 +41,32 @@ def _script(name: str):
     return module
 
 
-def _py(*args):
+def _process(*args):
+    """`python <args>` as a user runs it, in its own process."""
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=600, cwd=ROOT)
+
+
+def _py(script: str, *argv: str) -> subprocess.CompletedProcess:
+    """`python <script> <argv>` run in this process as `__main__` (runpy), with the argv, working folder and streams
+    a process would have: the imports and compiled programs of earlier calls are reused. The door of each
+    script is one `sys.exit(main(...))` line; `_process` runs one of them as a separate process."""
+    out, err, argv0, cwd, code = io.StringIO(), io.StringIO(), sys.argv, os.getcwd(), 0
+    sys.argv = [script, *argv]
+    os.chdir(ROOT)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            runpy.run_path(str(ROOT / script), run_name="__main__")
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else int(e.code is not None)
+    finally:
+        sys.argv = argv0
+        os.chdir(cwd)
+    return subprocess.CompletedProcess([script, *argv], code, out.getvalue(), err.getvalue())
 
 
 def test_evaluate_script_on_a_run(tiny_results):
     out = tiny_results / "eval.json"
-    r = _py("scripts/evaluate.py", "--run", str(tiny_results / "runs" / "full"), "--geometry", "hard",
+    r = _process("scripts/evaluate.py", "--run", str(tiny_results / "runs" / "full"), "--geometry", "hard",
             "--episodes", "4", "--out", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     data = json.loads(out.read_text())
@@ -64,6 +87,7 @@ def test_robustness_script_writes_a_grid_and_a_figure(tiny_results, tmp_path):
     assert bad.returncode == 2 and "LABEL=DIR" in bad.stderr
 
 
+@pytest.mark.filterwarnings("ignore:No artists with labels")  # the tiny run's plots have no legend
 def test_make_figures_regenerates_tables_and_figures(tiny_results):
     # a hand-made snapshot score (scripts/score_snapshots.py's format) is reported beside the final policies
     snap = lambda h, g: {"episodes": 10, "hard": h, "generalization": g}  # noqa: E731
