@@ -4,13 +4,11 @@ values; a sweep resumes bit for bit; a bad sweep is refused before anything comp
 
 import gzip
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from lfjax.cli import parse_sweep
+from lfjax.cli import parse_sweep, train
 from lfjax.config import load_config
 from lfjax.experiment import run_experiment
 from lfjax.overrides import parse_overrides
@@ -19,10 +17,10 @@ from lfjax.run_files import members
 TINY = ["pqn.total_env_steps=49152", "run.chunk_steps=32"]  # three chunks of one rollout
 
 
-def _train(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+def _train(*args: str) -> int:
+    """`lfjax train --config pqn_smoke` with TINY and `args`, through the CLI's own function in this process."""
     sets = [a for kv in TINY for a in ("--set", kv)]
-    return subprocess.run([sys.executable, "-m", "lfjax.cli", "train", "--config", "pqn_smoke", *sets, "--eval-episodes",
-                           "0", "--no-progress", *args], capture_output=True, text=True, timeout=600, cwd=cwd)
+    return train(["--config", "pqn_smoke", *sets, "--eval-episodes", "0", "--no-progress", *args])
 
 
 def _summary(folder: Path) -> dict:
@@ -44,12 +42,10 @@ def test_members_and_their_folders():
 
 
 def test_a_one_member_sweep_trains_the_bits_of_set(tmp_path):
-    swept = _train("--seed", "0", "--sweep", "pqn.lr=0.001", "--sweep", "pqn.lam=0.5", "--sweep", "pqn.eps_end=0.2",
-                   "--out", str(tmp_path / "sweep"), cwd=tmp_path)
-    assert swept.returncode == 0, swept.stderr[-3000:]
-    fixed = _train("--seed", "0", "--set", "pqn.lr=0.001", "--set", "pqn.lam=0.5", "--set", "pqn.eps_end=0.2",
-                   "--out", str(tmp_path / "set"), cwd=tmp_path)
-    assert fixed.returncode == 0, fixed.stderr[-3000:]
+    assert _train("--seed", "0", "--sweep", "pqn.lr=0.001", "--sweep", "pqn.lam=0.5", "--sweep", "pqn.eps_end=0.2",
+                  "--out", str(tmp_path / "sweep")) == 0
+    assert _train("--seed", "0", "--set", "pqn.lr=0.001", "--set", "pqn.lam=0.5", "--set", "pqn.eps_end=0.2",
+                  "--out", str(tmp_path / "set")) == 0
     member = tmp_path / "sweep" / "pqn.lr=0.001,pqn.lam=0.5,pqn.eps_end=0.2" / "seed0"
     assert _summary(member)["params_sha256"] == _summary(tmp_path / "set" / "seed0")["params_sha256"]
     assert _summary(member)["hparams"] == {"pqn.lr": 0.001, "pqn.lam": 0.5, "pqn.eps_end": 0.2}
