@@ -106,7 +106,25 @@ def _legs(run: str) -> list[dict]:
     return f("run_times")["runs"][run]
 
 
+def _compiles() -> dict:
+    """The cold test run's XLA compiles summed over its processes (`tests/support/compile_profile.py`)."""
+    return _timing("tests")["compiles"]
+
+
+def _compile_share() -> str:
+    """Compiling and tracing, in CPU-seconds and as a share of the two cores over the run's wall clock."""
+    s = _compiles()["seconds"]
+    cpu_s = s["compile"] + s.get("trace", 0) + s.get("lower", 0)
+    return f"{cpu_s:,.0f} CPU-seconds, {100 * cpu_s / (2 * _timing('tests')['wall_s']):.0f}%"
+
+
 TIMES = {
+    "command_times.tests_compile_share": _compile_share,
+    "command_times.tests_compiles": lambda: f"{_compiles()['compiles']:,}",
+    "command_times.tests_big_compiles": lambda: (f"{_compiles()['compiles_over_5s']['count']} took 5 s or more, "
+                                                 f"{_compiles()['compiles_over_5s']['seconds']:,.0f} s"),
+    "command_times.tests_compile_files": lambda: ", ".join(
+        f"`{k.removeprefix('tests/')}` {v:.0f} s" for k, v in list(_compiles()["compile_seconds_by_file"].items())[:4]),
     "command_times.install_s": lambda: seconds(_timing("install")["wall_s"]),
     "command_times.tests_min": lambda: f"{_timing('tests')['minutes']} min",
     "command_times.tests_commit": lambda: f"`{_timing('tests')['git_commit'][:7]}`",
