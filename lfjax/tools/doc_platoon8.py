@@ -41,6 +41,11 @@ def per_seed(key: str, metric: str = "success_rate", **where) -> dict[str, float
     return {r["policy"].rpartition("seed")[2]: r[metric] for r in rows(key, **where)}
 
 
+def _over_seeds(key: str, metric: str = "success_rate", geometry: str = "hard", fmt: Callable = pct1) -> str:
+    """The seeds' range of one metric on one geometry, in %: `lo–hi%`."""
+    return span(per_seed(key, metric, geometry=geometry).values(), "%", fmt)
+
+
 def _seed_min(key: str, seed: str, channels: tuple[str, ...], **where) -> tuple[float, int]:
     """A seed's lowest rate over the channels and every N, and the N it is at."""
     rs = [r for c in channels for r in rows(key, "platoon8_val", packet_loss=CHANNELS[c][0],
@@ -123,7 +128,7 @@ def targets() -> str:
             ("platoon8_blackout", "generalization", "collision_follower_rate"))
     by = [per_seed(key, metric, geometry=g) for key, g, metric in cols]
     out = [[s, *(f"{pct1(b[s])}%" for b in by)] for s in sorted(by[0])]
-    before = [span(per_seed("platoon8_target_cacc", m, geometry=g).values(), "%", pct1)
+    before = [_over_seeds("platoon8_target_cacc", m, geometry=g)
               for g, m in (("hard", "success_rate"), ("hard", "collision_robots_rate"),
                            ("generalization", "success_rate"))]
     out.append(["before (`cacc`, `platoon8_target_cacc.json`)", *before,
@@ -194,10 +199,10 @@ def _eval(key: str, g: str) -> list[float]:
 
 
 VALUES: dict[str, Callable[[], str]] = {
-    "platoon8_target.hard": lambda: span(per_seed("platoon8_target", geometry="hard").values()),
-    "platoon8_target.fresh": lambda: span(per_seed("platoon8_target", geometry="generalization").values()),
+    "platoon8_target.hard": lambda: _over_seeds("platoon8_target", geometry="hard", fmt=pct),
+    "platoon8_target.fresh": lambda: _over_seeds("platoon8_target", geometry="generalization", fmt=pct),
     "platoon8_target.seeds": lambda: str(len(per_seed("platoon8_target", geometry="hard"))),
-    "platoon8_blackout.hard": lambda: span(per_seed("platoon8_blackout", geometry="hard").values()),
+    "platoon8_blackout.hard": lambda: _over_seeds("platoon8_blackout", geometry="hard", fmt=pct),
     "platoon8_eval.fresh": lambda: joined([f"{pct1(x)}%" for x in _eval("platoon8_eval", "generalization") if x > 0]),
     "platoon8_cacc_val_eval.hard": lambda: " / ".join(pct(x) for x in _eval("platoon8_cacc_val_eval", "hard")) + "%",
     "platoon8_cacc_val_eval.fresh": lambda: " / ".join(pct1(x) for x in _eval("platoon8_cacc_val_eval", "generalization")) + "%",
@@ -210,15 +215,15 @@ VALUES: dict[str, Callable[[], str]] = {
     "platoon8_target_cacc.seed0_failing": lambda: f"{pct0(1 - per_seed('platoon8_target_cacc', geometry='hard')['0'])}%",
     "platoon8_target_cacc.hard_best": lambda: _best("platoon8_target_cacc", "hard"),
     "platoon8_target_cacc.fresh_best": lambda: _best("platoon8_target_cacc", "generalization"),
-    "platoon8_target_cacc.hard": lambda: span(per_seed("platoon8_target_cacc", geometry="hard").values(), "%", pct1),
-    "platoon8_target_cacc.fresh": lambda: span(per_seed("platoon8_target_cacc", geometry="generalization").values(), "%", pct1),
+    "platoon8_target_cacc.hard": lambda: _over_seeds("platoon8_target_cacc", geometry="hard"),
+    "platoon8_target_cacc.fresh": lambda: _over_seeds("platoon8_target_cacc", geometry="generalization"),
     "platoon8_target_cacc.robots_per_1000": lambda: _per_1000("platoon8_target_cacc"),
     "platoon8_target_cacc.link_gains": lambda: _all_gains("platoon8_target_cacc"),
     "platoon8_target_cacc.largest_gains": lambda: _all_gains("platoon8_target_cacc", "max"),
-    "platoon8_target_cacc.robots": lambda: span(per_seed("platoon8_target_cacc", "collision_robots_rate",
-                                                         geometry="hard").values(), "%", pct0),
-    "platoon8_target_cacc.follower_fresh": lambda: span(per_seed("platoon8_target_cacc", "collision_follower_rate",
-                                                                 geometry="generalization").values(), "%", pct0),
+    "platoon8_target_cacc.robots": lambda: _over_seeds("platoon8_target_cacc", "collision_robots_rate",
+                                                       geometry="hard", fmt=pct0),
+    "platoon8_target_cacc.follower_fresh": lambda: _over_seeds("platoon8_target_cacc", "collision_follower_rate",
+                                                               geometry="generalization", fmt=pct0),
     "side_by_side_cacc.pd_n2": lambda: _law("pd", 2, fmt=pct0),
     "side_by_side_cacc.pd_n8": lambda: _law("pd", 8),
     "side_by_side_cacc.pd_robots_n8": lambda: _law("pd", 8, metric="collision_robots_rate"),
@@ -233,14 +238,13 @@ VALUES: dict[str, Callable[[], str]] = {
     "platoon8_target.wall_s": lambda: f"{f('platoon8_target')['wall_s']:.0f} s and {f('platoon8_blackout')['wall_s']:.0f} s",
     "platoon8_target.robots_per_1000": lambda: _per_1000("platoon8_target"),
     "platoon8_target.largest_gains": lambda: _all_gains("platoon8_target", "max"),
-    "platoon8_target.follower_fresh": lambda: span(per_seed("platoon8_target", "collision_follower_rate",
-                                                            geometry="generalization").values(), "%", pct1),
-    "platoon8_target.leader_fresh": lambda: span(per_seed("platoon8_target", "collision_leader_rate",
-                                                          geometry="generalization").values(), "%", pct1),
-    "platoon8_blackout.fresh": lambda: span(per_seed("platoon8_blackout", geometry="generalization").values(), "%", pct1),
+    "platoon8_target.follower_fresh": lambda: _over_seeds("platoon8_target", "collision_follower_rate",
+                                                          geometry="generalization"),
+    "platoon8_target.leader_fresh": lambda: _over_seeds("platoon8_target", "collision_leader_rate", geometry="generalization"),
+    "platoon8_blackout.fresh": lambda: _over_seeds("platoon8_blackout", geometry="generalization"),
     "platoon8_blackout.largest_gains": lambda: _all_gains("platoon8_blackout", "max"),
-    "platoon8_blackout.follower_fresh": lambda: span(per_seed("platoon8_blackout", "collision_follower_rate",
-                                                              geometry="generalization").values(), "%", pct0),
+    "platoon8_blackout.follower_fresh": lambda: _over_seeds("platoon8_blackout", "collision_follower_rate",
+                                                            geometry="generalization", fmt=pct0),
     "platoon8_sizes.wall_s": lambda: f"{f('platoon8_sizes')['wall_s']:.0f} s",
     "platoon8_sizes.lossless": lambda: f"{pct(min(r['success_rate'] for r in rows('platoon8_sizes', packet_loss=0.0)))}%",
     "platoon8_sizes.lowest": lambda: f"{pct1(min(r['success_rate'] for r in rows('platoon8_sizes')))}%",
