@@ -7,9 +7,10 @@ the install into a fresh venv, the test suite, `--print-config`, one evaluation.
 `install` makes a new venv in a temporary folder and runs the README's install command there
 (`pip install -c constraints.txt -e ".[dev]"`, wheels from the machine's package index or cache);
 `tests` runs the README's test command (`python -m pytest -q`, with `--durations=30` for the report of the
-slowest 30, which adds no work) in this checkout, from a cold JAX compile cache unless `--warm-cache`, and sums
-every process's XLA compiles (`tests/support/compile_log`: where the suite's time goes); the first row it replaced
-stays as `tests_before`, the baseline (delete it to start a new one).
+slowest 30, which adds no work) in this checkout, from a cold JAX compile cache, and sums every process's XLA
+compiles (`tests/support/compile_log`: where the suite's time goes); the first row it replaced stays as
+`tests_before`, the baseline (delete it to start a new one). With `--warm`, the suite runs a second time on the
+cache the first run filled, as the row `tests_warm`: the suite's time without its compiles, a floor for the cold run.
 """
 
 from __future__ import annotations
@@ -48,25 +49,31 @@ def time_install() -> dict:
             "output_tail": tail if rc else ""}
 
 
-def time_tests(warm: bool) -> dict:
+def _suite(env: dict, log: Path, cache: str) -> dict:
+    """One timed run of the README's test command under `env`, its compile log summed."""
     sys.path.insert(0, str(ROOT / "tests" / "support"))
     from compile_profile import summary
 
-    env = dict(os.environ)
-    with tempfile.TemporaryDirectory(prefix="lfjax_jax_cache_") as d:
-        if not warm:
-            env["JAX_COMPILATION_CACHE_DIR"] = d  # a cold cache, as on a fresh clone
-        log = Path(d) / "compiles.jsonl"  # every process's compile stages (tests/support/compile_log)
-        env["LFJAX_COMPILE_LOG"] = str(log)
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "tests" / "support" / "compile_log"),
-                                                          env.get("PYTHONPATH")]))
-        wall, rc, out = _timed(TESTS + " --durations=30", env, keep=200_000)
-        compiles = summary(log)
+    env = env | {"LFJAX_COMPILE_LOG": str(log)}  # every process's compile stages (tests/support/compile_log)
+    wall, rc, out = _timed(TESTS + " --durations=30", env, keep=200_000)
     return {"command": TESTS, "wall_s": round(wall, 1), "minutes": round(wall / 60, 1), "returncode": rc,
-            "jax_cache": "warm" if warm else "cold", "summary": out.strip().splitlines()[-1] if out.strip() else "",
+            "jax_cache": cache, "summary": out.strip().splitlines()[-1] if out.strip() else "",
             "failed": [ln for ln in out.splitlines() if ln.startswith(("FAILED", "ERROR"))],
             "slowest": [{"s": float(t), "phase": ph, "test": name} for t, ph, name in SLOWEST.findall(out)],
-            "compiles": compiles}
+            "compiles": summary(log)}
+
+
+def time_tests(warm: bool) -> dict[str, dict]:
+    """{"tests": the suite from a cold compile cache} and, if `warm`, "tests_warm": again on the cache it filled."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "tests" / "support" / "compile_log"),
+                                                      env.get("PYTHONPATH")]))
+    with tempfile.TemporaryDirectory(prefix="lfjax_jax_cache_") as d:
+        env["JAX_COMPILATION_CACHE_DIR"] = str(Path(d) / "cache")  # a cold cache, as on a fresh clone
+        rows = {"tests": _suite(env, Path(d) / "cold.jsonl", "cold")}
+        if warm:
+            rows["tests_warm"] = _suite(env, Path(d) / "warm.jsonl", "warm: filled by the cold run just before")
+    return rows
 
 
 def time_print_config() -> dict:
@@ -83,7 +90,8 @@ def time_evaluate() -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", nargs="+", choices=("install", "tests", "print-config", "evaluate"))
-    ap.add_argument("--warm-cache", action="store_true", help="tests: keep the usual JAX compile cache")
+    ap.add_argument("--warm", action="store_true",
+                    help="tests: then run the suite again on the compile cache the cold run filled (row tests_warm)")
     ap.add_argument("--out", default=str(ROOT / "results" / "command_times.json"))
     args = ap.parse_args(argv)
     from lfjax.provenance import command_line, stamp
@@ -91,14 +99,17 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     data = json.loads(out.read_text()) if out.is_file() else {"timings": {}}
     for what in args.what:
-        row = {"install": time_install, "tests": lambda: time_tests(args.warm_cache),
-               "print-config": time_print_config, "evaluate": time_evaluate}[what]()
-        row = {"timed_command": row.pop("command"), **row}
-        row.update(stamp(command_line("python scripts/time_commands.py", argv)), date=time.strftime("%Y-%m-%d %H:%M"))
-        if what == "tests" and "tests" in data["timings"]:  # the baseline a speed-up is measured against
-            data["timings"].setdefault("tests_before", data["timings"]["tests"])
-        data["timings"][what] = row
-        print(f"{what}: {row['wall_s']} s (rc {row['returncode']})")
+        rows = {"install": lambda: {"install": time_install()}, "tests": lambda: time_tests(args.warm),
+                "print-config": lambda: {"print-config": time_print_config()},
+                "evaluate": lambda: {"evaluate": time_evaluate()}}[what]()
+        for name, row in rows.items():
+            row = {"timed_command": row.pop("command"), **row}
+            row.update(stamp(command_line("python scripts/time_commands.py", argv)),
+                       date=time.strftime("%Y-%m-%d %H:%M"))
+            if name == "tests" and "tests" in data["timings"]:  # the baseline a speed-up is measured against
+                data["timings"].setdefault("tests_before", data["timings"]["tests"])
+            data["timings"][name] = row
+            print(f"{name}: {row['wall_s']} s (rc {row['returncode']})")
     data.update(stamp(command_line("python scripts/time_commands.py", argv)))
     data["what"] = "wall-clock seconds of the README's commands on this machine, each with its own command, commit and CPU"
     out.write_text(json.dumps(data, indent=1) + "\n")
