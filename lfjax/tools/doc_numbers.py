@@ -118,6 +118,13 @@ def _compile_share() -> str:
     return f"{cpu_s:,.0f} CPU-seconds, {100 * cpu_s / (2 * _timing('tests')['wall_s']):.0f}%"
 
 
+def _cold_room() -> str:
+    """What a 10-minute cold run would leave the two cores for compiling, over the warm run's floor."""
+    room = max(0.0, 2 * (600 - _timing("tests_warm")["wall_s"]))
+    cold = _compiles()["seconds"]["compile"]
+    return f"about {room:,.0f} CPU-seconds for compiles that took {cold:,.0f} in the cold run ({100 * room / cold:.0f}%)"
+
+
 TIMES = {
     "command_times.tests_compile_share": _compile_share,
     "command_times.tests_compiles": lambda: f"{_compiles()['compiles']:,}",
@@ -129,6 +136,10 @@ TIMES = {
     "command_times.tests_min": lambda: f"{_timing('tests')['minutes']} min",
     "command_times.tests_commit": lambda: f"`{_timing('tests')['git_commit'][:7]}`",
     "command_times.tests_summary": lambda: _timing("tests")["summary"].split(" in ")[0],
+    "command_times.tests_warm_min": lambda: f"{_timing('tests_warm')['minutes']} min",
+    "command_times.tests_warm_commit": lambda: f"`{_timing('tests_warm')['git_commit'][:7]}`",
+    "command_times.tests_cold_room": _cold_room,
+    "command_times.tests_warm_compile_s": lambda: f"{_timing('tests_warm')['compiles']['seconds']['compile']:,.0f}",
     "command_times.tests_before": lambda: (f"{_timing('tests_before')['minutes']} min at "
                                            f"`{_timing('tests_before')['git_commit'][:7]}`"),
     "command_times.install_commit": lambda: f"`{_timing('install')['git_commit'][:7]}`",
