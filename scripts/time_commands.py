@@ -109,7 +109,9 @@ def main(argv: list[str] | None = None) -> int:
             if name == "tests" and "tests" in data["timings"]:  # the baseline a speed-up is measured against
                 data["timings"].setdefault("tests_before", data["timings"]["tests"])
             data["timings"][name] = row
-            print(f"{name}: {row['wall_s']} s (rc {row['returncode']})")
+            print(f"{name}: {row['wall_s']} s (rc {row['returncode']})", flush=True)
+        if what == "tests" and not args.warm:  # a warm row belongs with the cold run before it, not a newer one
+            data["timings"].pop("tests_warm", None)
     data.update(stamp(command_line("python scripts/time_commands.py", argv)))
     data["what"] = "wall-clock seconds of the README's commands on this machine, each with its own command, commit and CPU"
     out.write_text(json.dumps(data, indent=1) + "\n")
