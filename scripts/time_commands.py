@@ -51,8 +51,7 @@ def time_install() -> dict:
 
 def _suite(env: dict, log: Path, cache: str) -> dict:
     """One timed run of the README's test command under `env`, its compile log summed."""
-    sys.path.insert(0, str(ROOT / "tests" / "support"))
-    from compile_profile import summary
+    from compile_profile import summary  # tests/support, on sys.path from time_tests
 
     env = env | {"LFJAX_COMPILE_LOG": str(log)}  # every process's compile stages (tests/support/compile_log)
     wall, rc, out = _timed(TESTS + " --durations=30", env, keep=200_000)
@@ -65,6 +64,7 @@ def _suite(env: dict, log: Path, cache: str) -> dict:
 
 def time_tests(warm: bool) -> dict[str, dict]:
     """{"tests": the suite from a cold compile cache} and, if `warm`, "tests_warm": again on the cache it filled."""
+    sys.path.insert(0, str(ROOT / "tests" / "support"))
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "tests" / "support" / "compile_log"),
                                                       env.get("PYTHONPATH")]))

@@ -261,7 +261,7 @@ TRANSFER_PROSE = {
     "sim2sim.same_dynamics_steps": lambda: _repro("ideal_vs_jax_ideal", "identical_step_share") + "%",
     "sim2sim.same_dynamics_identical": lambda: _repro("ideal_vs_jax_ideal", "episodes_identical", str),
     "sim2sim.kinematic_steps": lambda: _repro("kinematic_diagnostic", "identical_step_share") + "%",
-    "robustness.zero_loss": lambda: f"{100 * _drop('pqn', 'dropout_zero', 0.2):.0f}",
+    "robustness.zero_loss": lambda: pct0(_drop('pqn', 'dropout_zero', 0.2)),
 }
 
 

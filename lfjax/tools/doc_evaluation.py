@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from lfjax.tools.blocks import Block, load
-from lfjax.tools.doc_format import pct, pctg, reader, span, table
+from lfjax.tools.doc_format import pct, pct0, pctg, reader, span, table
 
 FILES = {
     "eval_waypoint": "results/eval_waypoint_all.json",
@@ -87,6 +87,6 @@ VALUES: dict[str, Callable[[], str]] = {
     "quick_summary.env_steps": lambda: f"{f('quick_summary')['env_steps'] / 1e3:.0f}k",
     **{f"quick.{g}": (lambda g=g: f"{pct(_quick(g)['success_rate'])}%") for g in GEOMETRIES},
     "quick.medium_time": lambda: f"{_quick('medium')['time_to_goal_mean']:.1f} ± {_quick('medium')['time_to_goal_std']:.1f} s",
-    "quick.generalization_whole": lambda: f"{100 * _quick('generalization')['success_rate']:.0f}%",
+    "quick.generalization_whole": lambda: f"{pct0(_quick('generalization')['success_rate'])}%",
 }
 BLOCKS = {"evaluation_baselines": Block(tuple(FILES[k] for _, k, _ in BASELINES), baselines)}

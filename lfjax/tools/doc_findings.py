@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from lfjax.tools.blocks import Block, load
-from lfjax.tools.doc_format import pct, pct1, span, table
+from lfjax.tools.doc_format import pct, pct0, pct1, span, table
 
 FILES = {"attempts": "results/attempts"}  # a folder; the runs are `doc_table2`'s `runs`, Table 2 `doc_numbers`' `table2`
 TABLE2 = "results/table2.json"
@@ -122,8 +122,8 @@ VALUES: dict[str, Callable[[], str]] = {
        for k, g, m in (("hard", "hard", "success_rate"), ("hard_iqm", "hard", "success_rate_iqm"),
                        ("generalization", "generalization", "success_rate"))},
     "table2.chain_gap": lambda: f"{mean_gap():.1f}",
-    "table2.per_gain": lambda: f"+{100 * _gain(('full', 'hard'), ('no_per', 'hard')):.0f}",
-    "table2.selection_gain": lambda: f"{100 * _gain(('robust_lr', 'generalization'), ('robust_lr_val', 'generalization')):.1f}",
+    "table2.per_gain": lambda: "+" + pct0(_gain(('full', 'hard'), ('no_per', 'hard'))),
+    "table2.selection_gain": lambda: pct1(_gain(('robust_lr', 'generalization'), ('robust_lr_val', 'generalization'))),
 }
 BLOCKS = {
     "findings_attempts": Block(tuple(f"results/runs/{v}/eval_all.json" for _, _, v, _ in ATTEMPTS), attempts),
